@@ -230,18 +230,14 @@ fmugen_status fmugen_deserialize(fmugen_instance *inst, const char *func,
  *   solver.rtol      in [FMUGEN_RTOL_MIN, FMUGEN_RTOL_MAX]
  *   solver.atol      in [FMUGEN_ATOL_MIN, FMUGEN_ATOL_MAX]
  *   solver.max_step  in [FMUGEN_MAX_STEP_MIN, FMUGEN_MAX_STEP_MAX] s
+ * (the bounds come from the variable table, in the generated config header,
+ * and are the variables' min and max in modelDescription.xml).
  * Work of one doStep: a communication step may be at most
  * FMUGEN_MAX_STEP_RATIO times solver.max_step, and the integrator takes at
  * most FMUGEN_MAX_STEPS_PER_CALL internal steps (dopri5: accepted plus
  * rejected; rk4: substeps); beyond, the step fails with a logged error. A step
  * that the time's resolution at t distorts by more than
  * FMUGEN_STEP_RESOLUTION relative (t + h == t in particular) is an error. */
-#define FMUGEN_RTOL_MIN 1e-14
-#define FMUGEN_RTOL_MAX 1.0
-#define FMUGEN_ATOL_MIN 1e-16
-#define FMUGEN_ATOL_MAX 1.0
-#define FMUGEN_MAX_STEP_MIN 1e-9
-#define FMUGEN_MAX_STEP_MAX 1.0
 #define FMUGEN_MAX_STEP_RATIO 100000.0
 #ifndef FMUGEN_MAX_STEPS_PER_CALL /* (the fuzz targets' builds lower it, for speed) */
 #define FMUGEN_MAX_STEPS_PER_CALL 200000L

@@ -126,7 +126,8 @@ stop_time = 2.0
     ("stop_time = 0.0", "experiment.stop_time", "after start_time"),
     ("step = 0", "experiment.step", "positive"),
     ("step = 20.0", "experiment.step", "longer than the run"),
-    ("tolerance = 2", "experiment.tolerance", "(0, 1)"),
+    ("tolerance = 2", "experiment.tolerance", "[1e-14, 1]"),
+    ("tolerance = 1e-15", "experiment.tolerance", "[1e-14, 1]"),
     ("stop = 1.0", "experiment.stop", "unknown key"),
     ('stop_time = "10"', "experiment.stop_time", "finite number"),
 ])

@@ -11,6 +11,7 @@ import time
 
 import numpy as np
 import pytest
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
 from fmpy.fmi2 import fmi2CallbackAllocateMemoryTYPE, fmi2CallbackFreeMemoryTYPE
 
@@ -146,6 +147,23 @@ def test_a_valid_experiment_tolerance_sets_rtol(fmu, fmi_version):
     start(inst, tolerance=1e-8)
     assert inst.get("solver.rtol")[0] == 1e-8
     inst.free()
+
+
+def test_solver_limits_are_declared_as_min_and_max(fmu, fmi_version):
+    """What the XML declares is what the runtime accepts: the bounds themselves pass, the
+    nearest doubles outside them are refused."""
+    path = fmu("pendulum", fmi_version)
+    declared = {v.name: (float(v.min), float(v.max)) for v in read_model_description(str(path)).modelVariables
+                if v.name in ("solver.rtol", "solver.atol", "solver.max_step")}
+    assert declared == {"solver.rtol": (1e-14, 1.0), "solver.atol": (1e-16, 1.0), "solver.max_step": (1e-9, 1.0)}
+    for name, (lo, hi) in declared.items():
+        inst = Instance(path)
+        inst.set_reals({name: lo})
+        inst.set_reals({name: hi})
+        for outside in (np.nextafter(lo, 0.0), np.nextafter(hi, 2.0)):
+            with pytest.raises(FMICallException):
+                inst.set_reals({name: float(outside)})
+        inst.free()
 
 
 # ---- defect 3: bounded work per step --------------------------------------------------------

@@ -13,7 +13,7 @@ from xml.sax.saxutils import quoteattr
 from ..derive import Dynamics
 from ..model.units import parse_unit
 from ..resources import render
-from .variables import INTEGRATORS, LOG_CATEGORIES, Variable, dependencies, slots
+from .variables import INTEGRATORS, LOG_CATEGORIES, SOLVER_RANGES, Variable, dependencies, slots
 
 #: The generated header that gives the runtime its model (see templates/model_config.h.j2).
 CONFIG_HEADER = "fmugen_model_config.h"
@@ -64,6 +64,7 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str) -> str:
         n_inputs=dyn.dof + len(dyn.inputs),
         slots=list(slots(table).items()),
         integrators=[dict(name=n, value=v, description=d) for n, v, d in INTEGRATORS],
+        solver_ranges=[(key.upper(), _number(lo), _number(hi)) for key, (lo, hi) in SOLVER_RANGES.items()],
         default_integrator=INTEGRATORS[0][1],
         integrator_settable=settable(next(v for v in table if v.declared_type == "Integrator")),
         log_categories=[dict(name=n, kind=k, description=d) for n, k, d in LOG_CATEGORIES],
@@ -155,6 +156,7 @@ def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, sou
         source_files=source_files,
         units=_units(table, ("s",) if fmi_version == 3 else ()),
         integrators=[dict(name=n, value=v, description=d) for n, v, d in INTEGRATORS],
+        solver_ranges=[(key.upper(), _number(lo), _number(hi)) for key, (lo, hi) in SOLVER_RANGES.items()],
         log_categories=[dict(name=n, description=d) for n, _, d in LOG_CATEGORIES],
         variables=variables,
         experiment=default_experiment(dyn),

@@ -10,6 +10,7 @@ from typing import Literal
 
 from ..derive import Dynamics
 from ..model import Coordinate, Limits
+from ..model.experiment import TOLERANCE_RANGE
 from ..model.names import c_stem
 
 Causality = Literal["parameter", "calculatedParameter", "input", "output", "local", "independent"]
@@ -37,6 +38,10 @@ LOG_CATEGORIES = (
 )
 #: Solver defaults: tight enough for energy conservation to ~1e-9 of T over 10 s.
 SOLVER_DEFAULTS = {"rtol": 1e-10, "atol": 1e-12, "max_step": 1e-3}
+#: What the solver items accept (min and max in the XML; the runtime refuses values outside, in
+#: fmi2SetReal / fmi3SetFloat64 and in a restored state): rtol from near round-off to 1, atol
+#: likewise in the states' units, max_step from 1 ns to 1 s.
+SOLVER_RANGES = {"rtol": TOLERANCE_RANGE, "atol": (1e-16, 1.0), "max_step": (1e-9, 1.0)}
 
 
 @dataclass(frozen=True)
@@ -150,12 +155,16 @@ def variable_table(dyn: Dynamics) -> tuple[Variable, ...]:
         add(f"der(qd[{k}])", "Real", "local", "continuous", "calculated", None, c.unit + "/s2",
             f"acceleration of joint {c.name}", "DERIVATIVE", derivative=position[f"qd[{k}]"])
     # the model's experiment tolerance, where given, is also what dopri5 uses without fmi2SetupExperiment's
-    add("solver.rtol", "Real", "parameter", "fixed", "exact", dyn.model.experiment.tolerance or SOLVER_DEFAULTS["rtol"], None,
-        "relative tolerance of the dopri5 integrator", "FIXED")
-    add("solver.atol", "Real", "parameter", "fixed", "exact", SOLVER_DEFAULTS["atol"], None,
-        "absolute tolerance of the dopri5 integrator", "FIXED")
-    add("solver.max_step", "Real", "parameter", "fixed", "exact", SOLVER_DEFAULTS["max_step"], "s",
-        "largest internal step of the integrators (rk4 and symplectic step at most this long, dopri5 never longer)", "FIXED")
+    def solver(key, start, unit, description):
+        lo, hi = SOLVER_RANGES[key]
+        add(f"solver.{key}", "Real", "parameter", "fixed", "exact", start, unit, description, "FIXED",
+            minimum=lo, maximum=hi)
+
+    solver("rtol", dyn.model.experiment.tolerance or SOLVER_DEFAULTS["rtol"], None,
+           "relative tolerance of the dopri5 integrator")
+    solver("atol", SOLVER_DEFAULTS["atol"], None, "absolute tolerance of the dopri5 integrator")
+    solver("max_step", SOLVER_DEFAULTS["max_step"], "s",
+           "largest internal step of the integrators (rk4 and symplectic step at most this long, dopri5 never longer)")
     add("solver.integrator", "Enumeration", "parameter", "fixed", "exact", INTEGRATORS[0][1], None,
         "integrator inside fmi2DoStep", "FIXED", declared_type="Integrator")
     return tuple(rows)

@@ -23,6 +23,8 @@ from .data import Experiment
 
 #: Keys of the ``[experiment]`` table.
 EXPERIMENT_KEYS = ("start_time", "stop_time", "step", "tolerance")
+#: The relative tolerances a run can ask for: from near double round-off to 1.
+TOLERANCE_RANGE = (1e-14, 1.0)
 #: Keys that give a coordinate its initial state.
 START_KEYS = ("start", "start_velocity")
 
@@ -36,7 +38,7 @@ def finite(source: str | Path, field: str, value: object) -> float:
 
 def read_experiment(source: str | Path, table: object, field: str = "experiment") -> Experiment:
     """The ``[experiment]`` table checked: numbers, ``stop_time > start_time``, ``step`` and
-    ``tolerance`` positive (the step no longer than the run, the tolerance below 1)."""
+    ``tolerance`` positive (the step no longer than the run, the tolerance in TOLERANCE_RANGE)."""
     if not isinstance(table, dict):
         raise ModelError(source, field, f"expected a table, got {type(table).__name__}")
     unknown = sorted(set(table) - set(EXPERIMENT_KEYS))
@@ -52,6 +54,7 @@ def read_experiment(source: str | Path, table: object, field: str = "experiment"
     length = experiment.stop_time - experiment.start_time
     if experiment.step > length:
         raise ModelError(source, f"{field}.step", f"{experiment.step:g} s is longer than the run ({length:g} s)")
-    if experiment.tolerance is not None and not 0 < experiment.tolerance < 1:
-        raise ModelError(source, f"{field}.tolerance", f"must be in (0, 1), got {experiment.tolerance:g}")
+    lo, hi = TOLERANCE_RANGE
+    if experiment.tolerance is not None and not lo <= experiment.tolerance <= hi:
+        raise ModelError(source, f"{field}.tolerance", f"must be in [{lo:g}, {hi:g}], got {experiment.tolerance:g}")
     return experiment

@@ -28,6 +28,14 @@
 #define FMUGEN_VR_INTEGRATOR 22
 #define FMUGEN_VR_TIME 23
 
+/* what solver.rtol, solver.atol and solver.max_step accept (their min and max in the XML) */
+#define FMUGEN_RTOL_MIN 1e-14
+#define FMUGEN_RTOL_MAX 1.0
+#define FMUGEN_ATOL_MIN 1e-16
+#define FMUGEN_ATOL_MAX 1.0
+#define FMUGEN_MAX_STEP_MIN 1e-09
+#define FMUGEN_MAX_STEP_MAX 1.0
+
 /* items of the Enumeration solver.integrator */
 #define FMUGEN_INTEGRATOR_DOPRI5 1
 #define FMUGEN_INTEGRATOR_RK4 2

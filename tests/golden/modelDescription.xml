@@ -195,15 +195,15 @@
     </ScalarVariable>
     <!-- index 20 -->
     <ScalarVariable name="solver.rtol" valueReference="19" description="relative tolerance of the dopri5 integrator" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1e-10"/>
+      <Real start="1e-10" min="1e-14" max="1.0"/>
     </ScalarVariable>
     <!-- index 21 -->
     <ScalarVariable name="solver.atol" valueReference="20" description="absolute tolerance of the dopri5 integrator" causality="parameter" variability="fixed" initial="exact">
-      <Real start="1e-12"/>
+      <Real start="1e-12" min="1e-16" max="1.0"/>
     </ScalarVariable>
     <!-- index 22 -->
     <ScalarVariable name="solver.max_step" valueReference="21" description="largest internal step of the integrators (rk4 and symplectic step at most this long, dopri5 never longer)" causality="parameter" variability="fixed" initial="exact">
-      <Real start="0.001" unit="s"/>
+      <Real start="0.001" unit="s" min="1e-09" max="1.0"/>
     </ScalarVariable>
     <!-- index 23 -->
     <ScalarVariable name="solver.integrator" valueReference="22" description="integrator inside fmi2DoStep" causality="parameter" variability="fixed" initial="exact">
