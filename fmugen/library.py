@@ -229,7 +229,8 @@ class Library:
 
     @property
     def base_parameters(self) -> tuple[tuple[str, object], ...]:
-        """The base parameters: ``(name, SymPy expression in the standard parameters' symbols)``."""
+        """The base parameters: ``(name, SymPy expression)`` in the standard parameters' symbols and,
+        exactly, the tunable kinematic parameters (e.g. ``M_elbow*a2**2``; see :mod:`fmugen.derive.base`)."""
         from .derive.base import base_of
 
         base = base_of(self._dynamics)
@@ -239,7 +240,8 @@ class Library:
         """``pi_b`` at the model's parameter values (``params`` overrides)."""
         from .derive.base import base_of
 
-        return base_of(self._dynamics).matrix @ self.standard_parameters(params)
+        values = {sp_symbol(k): v for k, v in zip(self.parameters, self._params(params))}
+        return base_of(self._dynamics).matrix_at(values) @ self.standard_parameters(params)
 
     def base_regressor(self, q, qd, qdd, params: Mapping[str, float] | None = None) -> np.ndarray:
         """The base regressor ``Y_b`` (n x r): ``Y_b @ base_parameter_values() == inverse_dynamics``."""

@@ -4,28 +4,38 @@ Input: a :class:`~fmugen.derive.regressor.Regressor` and the model's parameter v
 :class:`BaseParameters`: the independent columns of ``Y`` (the base regressor ``Y_b``), and each
 base parameter as a SymPy expression in the standard parameters, with ``Y pi = Y_b pi_b``.
 
-Method (numeric rank, exact recovery): ``Y`` is evaluated at random states (the kinematic
-parameters at their values) and stacked; the columns are taken in the order of ``pi``
-(base to tip, ``XX .. M`` per link, then the drives) and a column is kept when it is not in
-the span of the kept ones (Gram-Schmidt, twice, relative tolerance 1e-8). This greedy order
-reproduces the regrouping of Gautier and Khalil: what a link's ``YY``, ``MZ``, ``M`` contribute
-is carried to the earlier parameters (``XXR_j = XX_j - YY_j``, ``ZZR_{j-1} = ZZ_{j-1} + YY_j +
-...``). The dependent columns' coefficients ``Y_D = Y_I K`` are solved by least squares, then
-each is made exact as a rational number when one of denominator at most 10^4 matches it to
-1e-10 (+-1, 2, a DH length such as 0.4318); the others (products of lengths) stay floats to
-about 1e-13, and :attr:`BaseParameters.exact` says whether all were recognized. The coefficients
-are checked once more at fresh states. Coefficients that depend on tunable kinematic
-parameters are those at their default values (``Y_b`` itself stays exact for any value).
+Method (numeric rank, exact recovery). *Structure*: ``Y`` is evaluated at random states (the
+parameters at their values) and stacked; the columns are taken in the order of ``pi`` (base to
+tip, ``XX .. M`` per link, then the drives) and a column is kept when it is not in the span of
+the kept ones (Gram-Schmidt, twice, relative tolerance 1e-8). This greedy order reproduces the
+regrouping of Gautier and Khalil: what a link's ``YY``, ``MZ``, ``M`` contribute is carried to
+the earlier parameters (``XXR_j = XX_j - YY_j``, ``ZZR_{j-1} = ZZ_{j-1} + YY_j + ...``). The
+dependent columns' coefficients ``Y_D = Y_I K`` are solved by least squares, which gives each
+one's *support* (the kept columns it depends on), also at perturbed parameter values.
+*Exact coefficients*: ``Y`` is then evaluated exactly (:mod:`fmugen.derive.exact`) at a few
+rational states, as polynomials in the tunable parameters it depends on (``a2``, ``d3``, ...;
+the gravity parameters instead vary per state), each dependent column is solved on its support
+over the rational functions of those parameters, and the result is checked to be polynomial
+and to reproduce the column at every exact state. So ``ZZR_waist`` of the PUMA reads
+``... + M_elbow*a2**2 + ...``, valid for any value of ``a2``. Where the dependencies hold only
+at the default values, the same is done with the parameters at their values (the shortest
+decimals of their doubles: ``0.4318`` is ``2159/5000``), exact at those values. Where neither
+works (a rotation by a general angle has float entries whose squares do not add up to exactly
+1, so no exact relation holds), the least-squares coefficients stay, made rational when one of
+denominator at most 10^4 matches to 1e-10, floats to about 1e-13 otherwise, and
+:attr:`BaseParameters.exact` is false. The coefficients are checked once more at fresh states.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 import sympy as sp
 from sympy.printing.numpy import NumPyPrinter
 
 from ..errors import DerivationError
+from .exact import QQ, Evaluator, NotExact, circle_point, rational
 from .regressor import Regressor
 from .tape import Tape, TapeSymbol
 
@@ -43,20 +53,27 @@ class _Printer(NumPyPrinter):
 
 def evaluate(tape: Tape, exprs: list[sp.Expr], values: dict[sp.Symbol, object]) -> list[np.ndarray]:
     """Tape expressions evaluated with numpy (vectorized: a value may be an array of samples)."""
-    symbols = sorted(values, key=str)
+    symbols = tuple(sorted(values, key=str))
+    code = _compiled(tape, len(tape.entries), tuple(sp.sympify(e) for e in exprs), symbols)
+    scope = {"numpy": np, **{f"a{k}": values[s] for k, s in enumerate(symbols)}}
+    exec(code, scope)  # noqa: S102 - our own printed code
+    return scope["out"]
+
+
+@lru_cache(maxsize=16)
+def _compiled(tape: Tape, size: int, exprs: tuple, symbols: tuple):
+    """The printed and compiled evaluation of ``exprs`` (cached: printing is the costly part)."""
     names = {s: f"a{k}" for k, s in enumerate(symbols)}
     missing = set()
-    order = tape.closure(exprs)
-    for e in [tape.entries[i][1] for i in order] + [sp.sympify(x) for x in exprs]:
+    order = tape.closure(list(exprs))
+    for e in [tape.entries[i][1] for i in order] + list(exprs):
         missing |= {s for s in e.free_symbols if not isinstance(s, TapeSymbol) and s not in names}
     if missing:
         raise DerivationError(f"no value for {sorted(map(str, missing))}")
     pr = _Printer(names)
     lines = [f"{tape.entries[i][0].name} = {pr.doprint(tape.entries[i][1])}" for i in order]
-    lines.append("out = [" + ", ".join(pr.doprint(sp.sympify(e)) for e in exprs) + "]")
-    scope = {"numpy": np, **{names[s]: values[s] for s in symbols}}
-    exec(compile("\n".join(lines), "<regressor>", "exec"), scope)  # noqa: S102 - our own printed code
-    return scope["out"]
+    lines.append("out = [" + ", ".join(pr.doprint(e) for e in exprs) + "]")
+    return compile("\n".join(lines), "<regressor>", "exec")
 
 
 def stacked(reg: Regressor, inputs: tuple, parameters: dict, states: tuple) -> np.ndarray:
@@ -96,7 +113,13 @@ class BaseParameters:
     rank
         The numeric rank of the stacked regressor (equal to the number of base parameters).
     exact
-        Whether every coefficient was recognized as a rational number.
+        Whether every coefficient is exact (else some are floats to about 1e-13).
+    coefficients
+        r x P, exact: ``pi_b = coefficients pi``, entries polynomial in :attr:`symbolic`.
+    symbolic
+        The model parameters the coefficients are written in (the tunable ones ``Y`` depends
+        on, when the dependencies hold for any of their values; else none, and the
+        coefficients are those at the default values).
     """
 
     independent: tuple[int, ...]
@@ -105,6 +128,15 @@ class BaseParameters:
     matrix: np.ndarray
     rank: int
     exact: bool
+    coefficients: sp.Matrix
+    symbolic: tuple[sp.Symbol, ...]
+
+    def matrix_at(self, values: dict) -> np.ndarray:
+        """:attr:`coefficients` as floats at the parameter values ``{symbol: value}``."""
+        if not self.symbolic:
+            return np.array(self.coefficients.tolist(), dtype=float)
+        f = sp.lambdify([self.symbolic], self.coefficients, "numpy")
+        return np.array(f([float(values[s]) for s in self.symbolic]), dtype=float)
 
 
 def _independent(W: np.ndarray, tol: float = 1e-8) -> list[int]:
@@ -125,17 +157,127 @@ def _independent(W: np.ndarray, tol: float = 1e-8) -> list[int]:
     return kept
 
 
-def _exact(x: float) -> sp.Expr | None:
+def _rational(x: float) -> sp.Expr | None:
     if abs(x) < 1e-12:
         return sp.S.Zero
     r = sp.Rational(x).limit_denominator(10**4)  # a chance match is then ~1e-2 likely at 1e-10
     return r if abs(float(r) - x) <= 1e-10 * max(1.0, abs(x)) else None
 
 
-def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: int = 40) -> BaseParameters:
-    """The base parameters of ``reg`` at the given parameter values (see the module docstring)."""
+def _support(K: np.ndarray, d: int) -> set[int]:
+    col = np.abs(K[:, d])
+    return set(np.flatnonzero(col > 1e-9 * max(1.0, col.max(initial=0.0))).tolist())
+
+
+def _float_coefficients(K: np.ndarray) -> tuple[sp.Matrix, bool]:
+    exact_all = True
+    Kx = sp.zeros(*K.shape)
+    for a in range(K.shape[0]):
+        for b in range(K.shape[1]):
+            e = _rational(K[a, b])
+            if e is None:
+                exact_all = False
+                e = sp.Float(K[a, b], 17)
+            Kx[a, b] = e
+    return Kx, exact_all
+
+
+def _exact_coefficients(reg: Regressor, inputs: tuple, parameters: dict, kept: list[int],
+                        dependent: list[int], K: np.ndarray, states: tuple,
+                        gravity: frozenset) -> tuple[sp.Matrix, tuple] | None:
+    """``K`` exactly, polynomial in the tunable parameters ``Y`` depends on where that holds for
+    any of their values (else in rationals at their defaults); ``None`` where either fails."""
+    free = set()
+    for i in reg.tape.closure(list(reg.Y)):
+        e = sp.sympify(reg.tape.entries[i][1])
+        free |= e.xreplace({t: sp.S.Zero for t in e.atoms(sp.tanh)}).free_symbols
+    tunable = tuple(sorted((s for s in parameters if s in free and s not in gravity), key=str))
+    supports = {d: _support(K, d) for d in dependent}
+    attempts = []
+    if tunable and dependent:  # the supports at other values of the parameters, too (a2 = d4 in the PUMA)
+        rng = np.random.default_rng(3)
+        moved = {s: v * rng.uniform(0.8, 1.25) for s, v in parameters.items()}
+        Wp = stacked(reg, inputs, moved, states)
+        Kp, *_ = np.linalg.lstsq(Wp[:, kept], Wp[:, dependent], rcond=None)
+        if np.linalg.norm(Wp[:, kept] @ Kp - Wp[:, dependent]) <= 1e-9 * np.linalg.norm(Wp):
+            wide = np.zeros_like(K)
+            wide[:, dependent] = Kp
+            attempts.append(({d: supports[d] | _support(wide, d) for d in dependent}, tunable))
+    attempts.append((supports, ()))
+    for support, symbolic in attempts:
+        try:
+            return _solve(reg, inputs, parameters, kept, support, symbolic, gravity), symbolic
+        except (NotExact, ArithmeticError, ValueError):
+            continue
+    return None
+
+
+def _solve(reg: Regressor, inputs: tuple, parameters: dict, kept: list[int], supports: dict,
+           symbolic: tuple, gravity: frozenset = frozenset(), samples: int = 8) -> sp.Matrix:
+    """Solve ``Y_I k = y_d`` exactly for each dependent column on its support, at rational states
+    (and a different value of each gravity parameter per state: ``k`` must not depend on it)."""
+    import random
+
+    from scipy.linalg import qr
+    from sympy.polys.matrices import DomainMatrix
+
     n, P = reg.Y.shape
-    W = stacked(reg, inputs, parameters, random_states(n, samples, seed=1))
+    ev = Evaluator(reg.tape, symbolic)
+    R = ev.ring
+    field = R.to_domain().get_field()
+    values = {s: rational(sp.Float(v)) for s, v in parameters.items() if s not in symbolic}
+    rng = random.Random(11)
+    rows: list[list] = []
+    for k in range(samples):
+        vals = dict(values)
+        vals.update({s: values[s] * QQ(rng.randint(5, 15), 10) for s in gravity if s in values})
+        angles = {}
+        for a, b, c in zip(*inputs):
+            angles[a] = circle_point(rng)
+            vals[a] = QQ(rng.randint(-12, 12), 4)
+            vals[b], vals[c] = QQ(rng.randint(-12, 12), 4), QQ(rng.randint(-12, 12), 4)
+        flat = ev.sample(list(reg.Y), angles, vals, seed=k)
+        rows += [flat[i * P:(i + 1) * P] for i in range(n)]
+    at = [(R.gens[k], rational(sp.Float(parameters[s]))) for k, s in enumerate(symbolic)]
+    numeric = np.array([[float(x.evaluate(at)) if at else float(x.LC if x else 0) for x in r] for r in rows])
+    Kx = sp.zeros(len(kept), P)
+    for a, j in enumerate(kept):
+        Kx[a, j] = 1
+    for d, S in supports.items():
+        S = sorted(S)
+        if not S:
+            if any(r[d] for r in rows):
+                raise ValueError("a dependent column with an empty support is not zero")
+            continue
+        cols = [kept[a] for a in S]
+        _, Rq, piv = qr(numeric[:, cols].T, pivoting=True, mode="economic")
+        if abs(Rq[len(S) - 1, len(S) - 1]) <= 1e-10 * abs(Rq[0, 0]):
+            raise ValueError("too few exact samples for a support")
+        pick = piv[:len(S)]
+        A = DomainMatrix([[field.convert(rows[i][c]) for c in cols] for i in pick], (len(S), len(S)), field)
+        b = DomainMatrix([[field.convert(rows[i][d])] for i in pick], (len(S), 1), field)
+        k = []
+        for x in A.lu_solve(b).to_list_flat():  # polynomial coefficients: constant denominators
+            den = R(x.denom)
+            if not den.is_ground:
+                raise ValueError("a coefficient is not polynomial in the parameters")
+            k.append(R(x.numer) * R(1 / den.LC))
+        if any(sum((r[c] * kc for c, kc in zip(cols, k)), R.zero) != r[d] for r in rows):
+            raise ValueError("the exact coefficients do not reproduce the column")
+        for a, kc in zip(S, k):
+            Kx[a, d] = sp.expand(kc.as_expr())
+    return Kx
+
+
+def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: int = 40,
+                    gravity: frozenset = frozenset()) -> BaseParameters:
+    """The base parameters of ``reg`` at the given parameter values (see the module docstring).
+
+    ``gravity``: the parameters of the gravity vector (never in a coefficient; varied per state).
+    """
+    n, P = reg.Y.shape
+    states = random_states(n, samples, seed=1)
+    W = stacked(reg, inputs, parameters, states)
     kept = _independent(W)
     dependent = [j for j in range(P) if j not in kept]
     K = np.zeros((len(kept), P))
@@ -143,16 +285,13 @@ def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: in
     if dependent:
         coef, *_ = np.linalg.lstsq(W[:, kept], W[:, dependent], rcond=None)
         K[:, dependent] = coef
-    exact_all = True
-    Kx = sp.zeros(len(kept), P)
-    for a in range(len(kept)):
-        for b in range(P):
-            e = _exact(K[a, b])
-            if e is None:
-                exact_all = False
-                e = sp.Float(K[a, b], 17)
-            Kx[a, b] = e
-    Kr = np.array(Kx.tolist(), dtype=float)
+    found = _exact_coefficients(reg, inputs, parameters, kept, dependent, K, states, frozenset(gravity))
+    if found is None:
+        (Kx, exact_all), symbolic = _float_coefficients(K), ()
+    else:
+        (Kx, symbolic), exact_all = found, True
+    base = BaseParameters(tuple(kept), (), (), np.zeros((0, P)), 0, exact_all, Kx, symbolic)
+    Kr = base.matrix_at(parameters)
     check = stacked(reg, inputs, parameters, random_states(n, 10, seed=2))
     err = np.linalg.norm(check[:, kept] @ Kr - check) / max(np.linalg.norm(check), 1e-300)
     if err > 1e-9:
@@ -162,7 +301,7 @@ def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: in
     exprs = tuple(sp.Add(*[Kx[a, b] * symbols[b] for b in range(P) if Kx[a, b] != 0]) for a in range(len(kept)))
     names = tuple(reg.names[j] if exprs[a] == symbols[j] else reg.names[j].replace("_", "R_", 1)
                   for a, j in enumerate(kept))
-    return BaseParameters(tuple(kept), names, exprs, Kr, rank, exact_all)
+    return BaseParameters(tuple(kept), names, exprs, Kr, rank, exact_all, Kx, symbolic)
 
 
 def base_of(dyn) -> BaseParameters:
@@ -173,7 +312,9 @@ def base_of(dyn) -> BaseParameters:
     with _LOCK:
         if "base" not in dyn._expanded:
             values = {} if dyn.fixed_parameters else {p.symbol: float(p.value) for p in dyn.model.parameters}
-            dyn._expanded["base"] = base_parameters(reg, (dyn.q, dyn.qd, dyn.program.qdd), values)
+            gravity = frozenset().union(*(sp.sympify(g).free_symbols for g in dyn.model.gravity))
+            dyn._expanded["base"] = base_parameters(reg, (dyn.q, dyn.qd, dyn.program.qdd), values,
+                                                    gravity=gravity & set(values))
     return dyn._expanded["base"]
 
 
