@@ -94,8 +94,33 @@ def physically_consistent(K: np.ndarray, base: np.ndarray, prior: np.ndarray, n_
     return y
 
 
-def _model_values(dyn: Dynamics, standard: np.ndarray) -> dict[str, float]:
-    """Model parameters whose values reproduce ``standard`` best (least squares from the defaults)."""
+def _body_moments(p: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Mass, principal moments about the centre of mass, and eigenvalues of the CoM part of the
+    pseudo-inertia (all >= 0: the triangle inequality) of a body's ten standard parameters."""
+    J = _pseudo(p)
+    m = J[3, 3]
+    S = J[:3, :3] - np.outer(J[:3, 3], J[:3, 3]) / m if m > 0 else J[:3, :3]
+    return m, np.linalg.eigvalsh(np.trace(S) * np.eye(3) - S), np.linalg.eigvalsh(S)
+
+
+def _violations(pi: np.ndarray, n_bodies: int, strict: list[bool], scales: np.ndarray,
+                margin: float = 0.0) -> np.ndarray:
+    """How far each body is from a valid model link (0 when it is one; see :func:`_model_values`)."""
+    out = []
+    for b in range(n_bodies):
+        m, moments, S = _body_moments(pi[10 * b:10 * b + 10])
+        out += [max(0.0, -m), max(0.0, margin - moments.min() / scales[b])]
+        out.append(max(0.0, margin - S.min() / scales[b]) if strict[b] else 0.0)
+    out += np.clip(-pi[10 * n_bodies:], 0, None).tolist()
+    return np.array(out)
+
+
+def _model_values(dyn: Dynamics, standard: np.ndarray, fit_torques: tuple | None = None) -> dict[str, float]:
+    """Model parameters whose values reproduce ``standard`` best (least squares from the defaults).
+
+    With ``fit_torques = (R, K, pb, prior)`` they are then refined by :func:`_refine` to
+    reproduce the fitted torques.
+    """
     import sympy as sp
     from scipy.optimize import least_squares
 
@@ -115,12 +140,64 @@ def _model_values(dyn: Dynamics, standard: np.ndarray) -> dict[str, float]:
     if not free:
         return {}
     fixed = {p.symbol: p.value for p in params if p not in free}
-    exprs = [sp.sympify(e).xreplace(fixed) for e in reg.standard]
-    f = sp.lambdify([[p.symbol for p in free]], exprs, "numpy")
+    exprs = sp.Matrix([sp.sympify(e).xreplace(fixed) for e in reg.standard])
+    symbols = [p.symbol for p in free]
+    f = sp.lambdify([symbols], list(exprs), "numpy")
+    jac = sp.lambdify([symbols], exprs.jacobian(symbols), "numpy")
+    pi = lambda v: np.array(f(v), dtype=float)  # noqa: E731
     scale = np.maximum(np.abs(standard), 1e-6)
-    fit = least_squares(lambda v: (np.array(f(v), dtype=float) - standard) / scale,
-                        np.array([p.value for p in free], dtype=float))
-    return {p.name: float(v) for p, v in zip(free, fit.x)}
+    x = least_squares(lambda v: (pi(v) - standard) / scale, np.array([p.value for p in free], dtype=float),
+                      jac=lambda v: np.array(jac(v), dtype=float) / scale[:, None]).x
+    if fit_torques is not None:
+        x = _refine(pi, lambda v: np.array(jac(v), dtype=float), x, standard, len(reg.links), *fit_torques)
+    return {p.name: float(v) for p, v in zip(free, x)}
+
+
+def _refine(pi, jac, x: np.ndarray, standard: np.ndarray, n_bodies: int, R: np.ndarray, K: np.ndarray,
+            pb: np.ndarray, prior: np.ndarray) -> np.ndarray:
+    """Model parameters ``x`` refined to reproduce the fitted torques, ``R (K pi(x) - pb)`` (``R``
+    the triangular factor of the weighted stacked base regressor), with a small pull towards
+    ``standard`` for what the torques do not see and a penalty that keeps every body a valid
+    model link: positive mass and principal moments, and the triangle inequality where the
+    model's defaults ``prior`` have it (a model file may relax that check for published data
+    that violate it). The refinement is kept only if it ends valid, so that the file loads."""
+    from scipy.optimize import least_squares
+
+    norm, pull = max(float(np.linalg.norm(R @ pb)), 1e-300), 1e-3 / np.sqrt(len(standard))
+    scale = np.empty_like(standard)  # per group: a body's inertia, first moment, mass; the drives
+    groups = [g for b in range(n_bodies) for g in (range(10 * b, 10 * b + 6), range(10 * b + 6, 10 * b + 9),
+                                                   range(10 * b + 9, 10 * b + 10))]
+    for g in [list(g) for g in groups + [range(10 * n_bodies, len(standard))]]:
+        if g:
+            scale[g] = max(float(np.abs(standard[g]).max()), 1e-300)
+    start = pi(x)
+    strict = [_body_moments(prior[10 * b:10 * b + 10])[2].min() >= 0 for b in range(n_bodies)]
+    scales = np.array([max(abs(np.trace(_pseudo(start[10 * b:10 * b + 10])[:3, :3])), 1e-300)
+                       for b in range(n_bodies)])
+    A = R @ K / norm
+    penalty = lambda p: 1e3 * _violations(p, n_bodies, strict, scales, 1e-6)  # noqa: E731
+
+    def residual(v):
+        p = pi(v)
+        return np.concatenate([A @ p - R @ pb / norm, pull * (p - standard) / scale, penalty(p)])
+
+    def jacobian(v):
+        p, J = pi(v), jac(v)
+        base = penalty(p)
+        steps = 1e-7 * np.maximum(np.abs(v), 1e-3)
+        fd = np.zeros((len(base), len(v)))  # the hinge is flat where no constraint is active
+        if base.any():
+            fd = np.column_stack([(penalty(pi(v + h * e)) - base) / h for h, e in zip(steps, np.eye(len(v)))])
+        return np.vstack([A @ J, pull * J / scale[:, None], fd])
+
+    if not np.isfinite(start).all() or not np.linalg.norm(R @ pb) > 0:
+        return x  # no torques to reproduce (an all-zero record, say)
+    try:
+        refined = least_squares(residual, x, jac=jacobian, x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12).x
+    except (np.linalg.LinAlgError, ValueError):
+        return x
+    p = pi(refined)
+    return refined if np.isfinite(p).all() and not _violations(p, n_bodies, strict, scales).any() else x
 
 
 def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
@@ -163,8 +240,10 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
     prior = np.array([float(sp.sympify(e).xreplace(values)) for e in reg.standard])
     std = physically_consistent(base.matrix, pb, prior, len(reg.links))
     err = float(np.linalg.norm(base.matrix @ std - pb) / max(np.linalg.norm(pb), 1e-300))
+    R = np.linalg.qr(Ww, mode="r")
     return Identification(base.names, pb, np.sqrt(np.clip(np.diag(cov), 0, None)), reg.names, std, err,
-                          (y - W @ pb).reshape(tau.shape), condition, _model_values(dyn, std))
+                          (y - W @ pb).reshape(tau.shape), condition,
+                          _model_values(dyn, std, (R, base.matrix, pb, prior)))
 
 
 def read_csv(path: str | Path, n: int) -> tuple[np.ndarray, ...]:
