@@ -1,22 +1,27 @@
 """Identification (issue 12): tau = Y pi = Y_b pi_b, the base parameters' count equals the numeric
-rank, the fit recovers the base parameters from noisy data, and the CLI round trip."""
+rank and their coefficients are exact (the Gautier-Khalil regrouping of the PUMA in closed form),
+the fit recovers the base parameters from noisy data, also from a simulated trajectory, and the
+CLI round trip."""
 from __future__ import annotations
 
 import warnings
+from functools import lru_cache
 
 import numpy as np
 import pytest
+import sympy as sp
 from conftest import MODELS, ROOT, robot_dynamics
 
 import fmugen
 from fmugen.derive.base import base_of, random_states, stacked
-from fmugen.derive.regressor import regressor
-from fmugen.identify import identify
+from fmugen.derive.regressor import BODY_KEYS, regressor
+from fmugen.identify import CONDITION_LIMIT, _pseudo, identify
 
 BRANCHED = ROOT / "tests" / "data" / "branched.urdf"
 UR5 = ROOT / "tests" / "data" / "ur5_robot.urdf"
 
 
+@lru_cache(maxsize=None)
 def _dynamics(name):
     if name == "ur5":
         return fmugen.derive(fmugen.load_model(UR5))
@@ -60,13 +65,110 @@ def test_base_count_is_the_numeric_rank(name):
 
 
 def test_puma_base_set_size():
-    """PUMA 560 (standard DH, with shoulder offset d3): 46 = 36 link base parameters (the count
-    for this structure; 60 standard ones minus 24 regrouped or unidentifiable), + Ia3..Ia6 (Ia1
-    and Ia2 regroup into ZZR1, ZZR2), + the 6 viscous coefficients."""
+    """PUMA 560 (standard DH, with shoulder offset d3): 46 = 36 link base parameters, + Ia3..Ia6
+    (Ia1 and Ia2 regroup into ZZR1, ZZR2), + the 6 viscous coefficients.
+
+    36 is the published count for this joint structure (first axis vertical, 2 perpendicular to
+    1, 3 parallel to 2, a spherical wrist): 1 for link 1 (ZZR1) and 7 for each of links 2..6,
+    by the regrouping rules of M. Gautier, W. Khalil, "Direct calculation of minimum set of
+    inertial parameters of serial robots", IEEE Trans. Robotics and Automation 6(3), 1990,
+    pp. 368-373; W. Khalil, E. Dombre, "Modeling, identification and control of robots", 2002,
+    list the same 36 (+ Ia3..Ia6 = 40) for the Staeubli RX-90, which has this structure.
+    """
     base = base_of(_dynamics("puma560"))
     names = base.names
     assert len(names) == 46
     assert sum(n.startswith("Fv") for n in names) == 6 and sum(n.startswith("Ia") for n in names) == 4
+    links = [n for n in names if not n.startswith(("Ia", "Fv", "Fc"))]
+    assert len(links) == 36 and [n for n in links if n.endswith("_waist")] == ["ZZR_waist"]
+
+
+def _cross(v: sp.Matrix) -> sp.Matrix:
+    return sp.Matrix([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+
+
+def _gautier_khalil_puma() -> dict[str, sp.Expr]:
+    """The PUMA's base parameters by the regrouping of Gautier & Khalil (1990), in closed form.
+
+    Written here from the rule, not from fmugen's numbers: for a revolute joint j the part of
+    link j's parameters that a rotation about z_j leaves unchanged (the mass M_j, the first
+    moment MZ_j e_z, the inertia YY_j diag(1, 1, 0)) moves with link j-1, so it is added to
+    link j-1's parameters through the fixed transform between the joint frames (the parallel
+    axis theorem with a first moment), XX_j becomes XX_j - YY_j, and YY_j, MZ_j, M_j drop out;
+    from the tip to the base. fmugen's joint frame j is the standard-DH frame j-1 turned by q_j,
+    so the transform from joint frame j-1 to j is Tz(d_{j-1}) Tx(a_{j-1}) Rx(alpha_{j-1}). Then
+    the special cases at the base: link 1 turns about the vertical axis of the fixed base, so
+    only ZZR1 (with Ia1) is seen; z2 is perpendicular to z1, so ZZ2 and Ia2 both enter only as
+    qdd2 in tau2 and group as ZZR2.
+    """
+    a2, a3, d3, d4 = sp.symbols("a2 a3 d3 d4")
+    names = ["waist", "shoulder", "elbow", "wrist1", "wrist2", "wrist3"]
+    alpha = [sp.pi / 2, 0, -sp.pi / 2, sp.pi / 2, -sp.pi / 2, 0]
+    a, d = [0, a2, a3, 0, 0, 0], [0, 0, d3, d4, 0, 0]
+    P = [{k: sp.Symbol(f"{k}_{n}") for k in BODY_KEYS} for n in names]
+    for j in range(5, 0, -1):
+        link, parent = P[j], P[j - 1]
+        R = sp.rot_axis1(-alpha[j - 1])  # SymPy's rot_axis1(t) is the passive rotation, Rx(-t)
+        t = sp.Matrix([a[j - 1], 0, d[j - 1]])
+        m = link["M"]
+        h = R * sp.Matrix([0, 0, link["MZ"]])
+        inertia = (R * sp.diag(link["YY"], link["YY"], 0) * R.T - _cross(t) * _cross(h) - _cross(h) * _cross(t)
+                   - m * _cross(t) ** 2)
+        first = h + m * t
+        for k, (r, c) in {"XX": (0, 0), "XY": (0, 1), "XZ": (0, 2), "YY": (1, 1), "YZ": (1, 2), "ZZ": (2, 2)}.items():
+            parent[k] += inertia[r, c]
+        for k, v in zip(("MX", "MY", "MZ"), first):
+            parent[k] += v
+        parent["M"] += m
+        link["XX"] -= link["YY"]
+        link["YY"] = link["MZ"] = link["M"] = sp.S.Zero
+    P[0]["ZZ"] += sp.Symbol("Ia_waist")
+    P[1]["ZZ"] += sp.Symbol("Ia_shoulder")
+    return {f"{k}_{n}": sp.expand(P[i][k]) for i, n in enumerate(names) for k in BODY_KEYS}
+
+
+def test_puma_base_parameters_are_the_exact_gautier_khalil_regrouping():
+    """Every one of the 46 base parameters, as an exact expression in the standard parameters
+    and the DH lengths (no float round-off: ``M_elbow*a2**2``, not ``0.18645124000000024*M_elbow``)."""
+    dyn = _dynamics("puma560")
+    reg, base = regressor(dyn), base_of(dyn)
+    assert base.exact and {str(s) for s in base.symbolic} == {"a2", "a3", "d3", "d4"}
+    expected = _gautier_khalil_puma()
+    for j, name, expr in zip(base.independent, base.names, base.expressions):
+        standard = reg.names[j]
+        assert not expr.atoms(sp.Float), (name, expr)
+        want = expected.get(standard, sp.Symbol(standard))  # the drive columns stay as they are
+        assert sp.expand(expr - want) == 0, (name, expr, want)
+    zzr1 = dict(zip(base.names, base.expressions))["ZZR_waist"]
+    a2, a3, d3 = sp.symbols("a2 a3 d3")
+    assert sp.expand(zzr1).coeff(sp.Symbol("M_wrist1")) == a2**2 + a3**2 + d3**2
+
+
+def test_exact_coefficients_stay_valid_when_the_lengths_are_tuned(libs):
+    """The coefficients are polynomials in the tunable lengths, so Y_b pi_b = tau holds at other
+    values too (with the float coefficients at the defaults it would not)."""
+    lib = libs("puma560")
+    params = {"a2": 0.5, "a3": -0.03, "d3": 0.1, "d4": 0.38, "m4": 1.3}
+    pb = lib.base_parameter_values(params)
+    rng = np.random.default_rng(4)
+    for _ in range(5):
+        q, qd, qdd = rng.normal(size=(3, lib.dof))
+        tau = lib.inverse_dynamics(q, qd, qdd, params=params)
+        assert np.linalg.norm(lib.base_regressor(q, qd, qdd, params) @ pb - tau) <= 1e-10 * np.linalg.norm(tau)
+    assert np.linalg.norm(pb - lib.base_parameter_values()) > 1e-3 * np.linalg.norm(pb)
+
+
+@pytest.mark.parametrize("name", ["panda", "ur5"])
+def test_urdf_coefficients_are_exact_decimals(name):
+    """URDF lengths are decimals (0.0825, 0.316): the coefficients are exact products of them, so
+    their denominators have no prime factor but 2 and 5 (a float round-off would have others)."""
+    base = base_of(_dynamics(name))
+    assert base.exact
+    coefficients = [c for row in base.coefficients.tolist() for c in row if c != 0]
+    assert any(c.q > 1 for c in coefficients)
+    for c in coefficients:
+        assert isinstance(c, sp.Rational), c
+        assert set(sp.factorint(c.q)) <= {2, 5}, c
 
 
 def test_base_regressor_is_cheaper(libs):
