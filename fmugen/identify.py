@@ -12,6 +12,8 @@ set ``{pi : K pi = pi_b}`` (the smallest change), then alternately clip each lin
 pseudo-inertia ``J = [[1/2 tr(I) E - I, h], [h^T, m]]`` to the positive semi-definite cone (and
 rotor inertias and friction coefficients to >= 0) and go back to the affine set; the last
 PSD-clipped iterate is returned (physically consistent), with its base mismatch reported.
+The overlay's model parameters are fitted to that estimate and then, unless the condition
+number is above the limit, refined to reproduce the fitted torques (keeping every link valid).
 CSV layout of ``fmugen identify``: a header row, then one row per sample with the columns
 ``q[1]..q[n], qd[1]..qd[n], qdd[1]..qdd[n], tau[1]..tau[n]`` (any other columns, e.g. time, are ignored).
 """
@@ -47,9 +49,10 @@ class Identification:
     parameter_values: dict[str, float]
 
     def write_toml(self, path: str | Path) -> Path:
-        """Write the model parameters fitted to :attr:`standard` as ``[parameters]`` name = value,
-        the overlay ``fmugen build MODEL --parameters FILE`` reads."""
-        lines = ["# identified by fmugen identify: model parameter values fitted to the standard estimate",
+        """Write the fitted model parameters (see the module docstring) as ``[parameters]`` name =
+        value, the overlay ``fmugen build MODEL --parameters FILE`` reads."""
+        lines = ["# identified by fmugen identify: model parameter values fitted to the consistent standard"
+                 " estimate, then to the identified torques (unless above the condition limit)",
                  f"# condition number of the stacked base regressor: {self.condition:.3g}", "[parameters]"]
         lines += [f"{k} = {v!r}" for k, v in self.parameter_values.items()]
         path = Path(path)
@@ -243,7 +246,7 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
     R = np.linalg.qr(Ww, mode="r")
     return Identification(base.names, pb, np.sqrt(np.clip(np.diag(cov), 0, None)), reg.names, std, err,
                           (y - W @ pb).reshape(tau.shape), condition,
-                          _model_values(dyn, std, (R, base.matrix, pb, prior)))
+                          _model_values(dyn, std, None if condition > condition_limit else (R, base.matrix, pb, prior)))
 
 
 def read_csv(path: str | Path, n: int) -> tuple[np.ndarray, ...]:

@@ -200,6 +200,77 @@ def test_identify_recovers_the_base_parameters(libs):
     assert result.standard_base_error < 0.05
 
 
+def _simulated_record(lib, seconds: float = 10.0, samples: int = 1001, seed: int = 12):
+    """A closed-loop simulation of the library's forward dynamics (scipy, DOP853): a computed-torque
+    law tracks a five-harmonic Fourier trajectory (the usual exciting trajectory, about 1.2 rad of
+    travel per joint), from rest at q = 0. Returns q, qd, qdd (the forward dynamics at the
+    recorded states and torques) and tau (the applied torques)."""
+    from scipy.integrate import solve_ivp
+
+    n = lib.dof
+    rng = np.random.default_rng(seed)
+    k = np.arange(1, 6)[:, None]
+    wf = 2 * np.pi * 0.1
+    A, B = (rng.uniform(-0.5, 0.5, (5, n)) / k for _ in range(2))
+
+    def reference(t):
+        s, c = np.sin(k * wf * t), np.cos(k * wf * t)
+        return ((A * s + B * c).sum(0) - B.sum(0), (k * wf * (A * c - B * s)).sum(0),
+                (-(k * wf) ** 2 * (A * s + B * c)).sum(0))
+
+    def torque(t, x):
+        r, rd, rdd = reference(t)
+        return lib.inverse_dynamics(x[:n], x[n:], rdd + 20.0 * (rd - x[n:]) + 100.0 * (r - x[:n]))
+
+    t = np.linspace(0, seconds, samples)
+    sol = solve_ivp(lambda t, x: np.concatenate([x[n:], lib.forward_dynamics(x[:n], x[n:], torque(t, x))]),
+                    (0, seconds), np.zeros(2 * n), t_eval=t, method="DOP853", rtol=1e-9, atol=1e-9)
+    assert sol.success
+    q, qd = sol.y[:n].T, sol.y[n:].T
+    tau = np.array([torque(ti, x) for ti, x in zip(t, sol.y.T)])
+    qdd = np.array([lib.forward_dynamics(*x) for x in zip(q, qd, tau)])
+    return q, qd, qdd, tau
+
+
+def test_identify_from_a_simulated_trajectory(libs, tmp_path):
+    """From a simulated PUMA trajectory with 0.1 % torque noise: the base parameters within 2 %
+    (relative norm), a well-conditioned fit (no warning), a physically consistent standard
+    estimate, and an overlay that loads and reproduces the torques. The truth is the library's
+    base parameter values; the data come from its forward dynamics (Cholesky of M in C), the
+    fit from the regressor's own tape, evaluated with numpy."""
+    lib, dyn = libs("puma560"), _dynamics("puma560")
+    q, qd, qdd, tau = _simulated_record(lib)
+    assert np.ptp(q, axis=0).min() > 1.0  # every joint moves
+    noisy = tau * (1 + 1e-3 * np.random.default_rng(3).standard_normal(tau.shape))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # a condition warning would fail the test
+        result = identify(dyn, q, qd, qdd, noisy)
+    truth = lib.base_parameter_values()
+    error = np.linalg.norm(result.base - truth) / np.linalg.norm(truth)
+    assert error <= 0.02, (error, result.condition)
+    assert result.condition < CONDITION_LIMIT
+    for b in range(len(regressor(dyn).links)):
+        J = _pseudo(result.standard[10 * b:10 * b + 10])
+        assert np.linalg.eigvalsh(J).min() >= -1e-12 * max(1.0, np.abs(J).max()), b
+    assert result.standard_base_error < 0.01
+    overlay = result.write_toml(tmp_path / "params.toml")
+    model = fmugen.load_model(MODELS / "puma560.toml", parameters=overlay)  # what fmugen build reads
+    values = {p.name: float(p.value) for p in model.parameters}
+    refit = np.array([lib.inverse_dynamics(*x, params=values) for x in zip(q, qd, qdd)])
+    assert np.linalg.norm(refit - tau) <= 1e-3 * np.linalg.norm(tau)
+
+
+def test_condition_warning_for_a_constant_pose(libs):
+    """A robot held in one pose excites only the gravity terms: the warning fires."""
+    lib, dyn = libs("puma560"), _dynamics("puma560")
+    q = np.tile([0.1, -0.5, 0.3, 0.2, 0.4, 0.1], (50, 1))
+    zero = np.zeros_like(q)
+    tau = np.array([lib.inverse_dynamics(*x) for x in zip(q, zero, zero)])
+    with pytest.warns(UserWarning, match="condition number"):
+        result = identify(dyn, q, zero, zero, tau * (1 + 1e-3 * np.random.default_rng(0).standard_normal(tau.shape)))
+    assert result.condition > CONDITION_LIMIT
+
+
 def test_condition_warning():
     dyn = _dynamics("pr_robot")
     n = dyn.dof
