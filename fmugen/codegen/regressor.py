@@ -1,14 +1,14 @@
 """The generated regressor functions: ``tau = Y pi`` and ``tau = Y_b pi_b`` as C.
 
 Input: :class:`~fmugen.derive.Dynamics`, its :func:`~fmugen.derive.regressor.regressor` and
-:func:`~fmugen.derive.base.base_of`. Output: :class:`~fmugen.codegen.functions.Function` records
+:func:`~fmugen.derive.base.base_columns`. Output: :class:`~fmugen.codegen.functions.Function` records
 for ``<name>_regressor`` (n x P row-major) and ``<name>_base_regressor`` (n x r row-major), whose
 column order is that of the standard and the base parameters (see the derive modules).
 """
 from __future__ import annotations
 
 from ..derive import Dynamics
-from ..derive.base import base_of
+from ..derive.base import base_columns
 from ..derive.regressor import regressor
 from .config import CConfig
 from .functions import Function, argument_slots, declarations
@@ -20,10 +20,10 @@ def regressor_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Func
     if dyn.model.lagrangian is not None or not dyn.model.links:
         return []
     reg = regressor(dyn)
-    base = base_of(dyn)
+    independent = base_columns(dyn)  # the structure only: the exact coefficients are not needed here
     tape = reg.tape
     n, P = reg.Y.shape
-    r = len(base.independent)
+    r = len(independent)
     printer = CPrinter(argument_slots(dyn), config)
     params = dyn.parameters
     out = []
@@ -31,7 +31,7 @@ def regressor_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Func
         ("regressor", list(range(P)), f"regressor Y (n x {P} row-major) with tau = Y pi at fext = 0; pi the "
          "standard parameters (per link XX XY XZ YY YZ ZZ MX MY MZ M about its joint frame, then the drives' "
          "Ia Fv Fc)"),
-        ("base_regressor", list(base.independent), f"base regressor Y_b (n x {r} row-major) with tau = Y_b pi_b "
+        ("base_regressor", list(independent), f"base regressor Y_b (n x {r} row-major) with tau = Y_b pi_b "
          "at fext = 0: the independent columns of the regressor"),
     ):
         picked = [(f"{fn[0].upper()}[{k * len(cols) + a}]", reg.Y[k, j]) for k in range(n) for a, j in enumerate(cols)]

@@ -269,12 +269,8 @@ def _solve(reg: Regressor, inputs: tuple, parameters: dict, kept: list[int], sup
     return Kx
 
 
-def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: int = 40,
-                    gravity: frozenset = frozenset()) -> BaseParameters:
-    """The base parameters of ``reg`` at the given parameter values (see the module docstring).
-
-    ``gravity``: the parameters of the gravity vector (never in a coefficient; varied per state).
-    """
+def _structure(reg: Regressor, inputs: tuple, parameters: dict, samples: int = 40) -> tuple:
+    """The numeric step: stacked states and ``Y``, the kept and dependent columns, ``K`` (floats)."""
     n, P = reg.Y.shape
     states = random_states(n, samples, seed=1)
     W = stacked(reg, inputs, parameters, states)
@@ -285,6 +281,18 @@ def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: in
     if dependent:
         coef, *_ = np.linalg.lstsq(W[:, kept], W[:, dependent], rcond=None)
         K[:, dependent] = coef
+    return states, W, kept, dependent, K
+
+
+def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: int = 40,
+                    gravity: frozenset = frozenset(), structure: tuple | None = None) -> BaseParameters:
+    """The base parameters of ``reg`` at the given parameter values (see the module docstring).
+
+    ``gravity``: the parameters of the gravity vector (never in a coefficient; varied per state).
+    ``structure``: the result of the numeric step, if it was already computed.
+    """
+    n, P = reg.Y.shape
+    states, W, kept, dependent, K = structure or _structure(reg, inputs, parameters, samples)
     found = _exact_coefficients(reg, inputs, parameters, kept, dependent, K, states, frozenset(gravity))
     if found is None:
         (Kx, exact_all), symbolic = _float_coefficients(K), ()
@@ -304,6 +312,25 @@ def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: in
     return BaseParameters(tuple(kept), names, exprs, Kr, rank, exact_all, Kx, symbolic)
 
 
+def _inputs(dyn) -> tuple[tuple, dict]:
+    values = {} if dyn.fixed_parameters else {p.symbol: float(p.value) for p in dyn.model.parameters}
+    return (dyn.q, dyn.qd, dyn.program.qdd), values
+
+
+def base_columns(dyn) -> tuple[int, ...]:
+    """The indices of the base regressor's columns in ``Y`` (the numeric step only, all the
+    generated C needs; cached)."""
+    from .regressor import _LOCK, regressor
+
+    reg = regressor(dyn)
+    with _LOCK:
+        if "base" in dyn._expanded:
+            return dyn._expanded["base"].independent
+        if "base_structure" not in dyn._expanded:
+            dyn._expanded["base_structure"] = _structure(reg, *_inputs(dyn))
+    return tuple(dyn._expanded["base_structure"][2])
+
+
 def base_of(dyn) -> BaseParameters:
     """The base parameters of a derivation's regressor (computed once, then cached)."""
     from .regressor import _LOCK, regressor
@@ -311,11 +338,11 @@ def base_of(dyn) -> BaseParameters:
     reg = regressor(dyn)
     with _LOCK:
         if "base" not in dyn._expanded:
-            values = {} if dyn.fixed_parameters else {p.symbol: float(p.value) for p in dyn.model.parameters}
+            inputs, values = _inputs(dyn)
             gravity = frozenset().union(*(sp.sympify(g).free_symbols for g in dyn.model.gravity))
-            dyn._expanded["base"] = base_parameters(reg, (dyn.q, dyn.qd, dyn.program.qdd), values,
-                                                    gravity=gravity & set(values))
+            dyn._expanded["base"] = base_parameters(reg, inputs, values, gravity=gravity & set(values),
+                                                    structure=dyn._expanded.get("base_structure"))
     return dyn._expanded["base"]
 
 
-__all__ = ["BaseParameters", "base_of", "base_parameters", "evaluate", "random_states", "stacked"]
+__all__ = ["BaseParameters", "base_columns", "base_of", "base_parameters", "evaluate", "random_states", "stacked"]
