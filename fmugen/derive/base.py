@@ -205,11 +205,18 @@ def _exact_coefficients(reg: Regressor, inputs: tuple, parameters: dict, kept: l
             attempts.append(({d: supports[d] | _support(wide, d) for d in dependent}, tunable))
     attempts.append((supports, ()))
     for support, symbolic in attempts:
-        try:
-            return _solve(reg, inputs, parameters, kept, support, symbolic, gravity), symbolic
-        except (NotExact, ArithmeticError, ValueError):
-            continue
+        for samples in (8, 24):  # more exact states only when a support needs more rows
+            try:
+                return _solve(reg, inputs, parameters, kept, support, symbolic, gravity, samples), symbolic
+            except _TooFew:
+                continue
+            except (NotExact, ArithmeticError, ValueError):
+                break
     return None
+
+
+class _TooFew(ValueError):
+    """The exact states do not determine a dependent column's coefficients."""
 
 
 def _solve(reg: Regressor, inputs: tuple, parameters: dict, kept: list[int], supports: dict,
@@ -252,7 +259,7 @@ def _solve(reg: Regressor, inputs: tuple, parameters: dict, kept: list[int], sup
         cols = [kept[a] for a in S]
         _, Rq, piv = qr(numeric[:, cols].T, pivoting=True, mode="economic")
         if abs(Rq[len(S) - 1, len(S) - 1]) <= 1e-10 * abs(Rq[0, 0]):
-            raise ValueError("too few exact samples for a support")
+            raise _TooFew("too few exact samples for a support")
         pick = piv[:len(S)]
         A = DomainMatrix([[field.convert(rows[i][c]) for c in cols] for i in pick], (len(S), len(S)), field)
         b = DomainMatrix([[field.convert(rows[i][d])] for i in pick], (len(S), 1), field)
