@@ -20,6 +20,7 @@ CSV layout of ``fmugen identify``: a header row, then one row per sample with th
 from __future__ import annotations
 
 import warnings
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -108,7 +109,7 @@ def _body_moments(p: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
 
 def _violations(pi: np.ndarray, n_bodies: int, strict: list[bool], scales: np.ndarray,
                 margin: float = 0.0) -> np.ndarray:
-    """How far each body is from a valid model link (0 when it is one; see :func:`_model_values`)."""
+    """How far each body is from a valid model link (all 0 when it is one; see :func:`_refine`)."""
     out = []
     for b in range(n_bodies):
         m, moments, S = _body_moments(pi[10 * b:10 * b + 10])
@@ -156,8 +157,9 @@ def _model_values(dyn: Dynamics, standard: np.ndarray, fit_torques: tuple | None
     return {p.name: float(v) for p, v in zip(free, x)}
 
 
-def _refine(pi, jac, x: np.ndarray, standard: np.ndarray, n_bodies: int, R: np.ndarray, K: np.ndarray,
-            pb: np.ndarray, prior: np.ndarray) -> np.ndarray:
+def _refine(pi: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray], np.ndarray], x: np.ndarray,
+            standard: np.ndarray, n_bodies: int, R: np.ndarray, K: np.ndarray, pb: np.ndarray,
+            prior: np.ndarray) -> np.ndarray:
     """Model parameters ``x`` refined to reproduce the fitted torques, ``R (K pi(x) - pb)`` (``R``
     the triangular factor of the weighted stacked base regressor), with a small pull towards
     ``standard`` for what the torques do not see and a penalty that keeps every body a valid
@@ -166,14 +168,16 @@ def _refine(pi, jac, x: np.ndarray, standard: np.ndarray, n_bodies: int, R: np.n
     that violate it). The refinement is kept only if it ends valid, so that the file loads."""
     from scipy.optimize import least_squares
 
-    norm, pull = max(float(np.linalg.norm(R @ pb)), 1e-300), 1e-3 / np.sqrt(len(standard))
+    start = pi(x)
+    if not np.isfinite(start).all() or not np.linalg.norm(R @ pb) > 0:
+        return x  # no torques to reproduce (an all-zero record, say)
+    norm, pull = float(np.linalg.norm(R @ pb)), 1e-3 / np.sqrt(len(standard))
     scale = np.empty_like(standard)  # per group: a body's inertia, first moment, mass; the drives
     groups = [g for b in range(n_bodies) for g in (range(10 * b, 10 * b + 6), range(10 * b + 6, 10 * b + 9),
                                                    range(10 * b + 9, 10 * b + 10))]
     for g in [list(g) for g in groups + [range(10 * n_bodies, len(standard))]]:
         if g:
             scale[g] = max(float(np.abs(standard[g]).max()), 1e-300)
-    start = pi(x)
     strict = [_body_moments(prior[10 * b:10 * b + 10])[2].min() >= 0 for b in range(n_bodies)]
     scales = np.array([max(abs(np.trace(_pseudo(start[10 * b:10 * b + 10])[:3, :3])), 1e-300)
                        for b in range(n_bodies)])
@@ -193,8 +197,6 @@ def _refine(pi, jac, x: np.ndarray, standard: np.ndarray, n_bodies: int, R: np.n
             fd = np.column_stack([(penalty(pi(v + h * e)) - base) / h for h, e in zip(steps, np.eye(len(v)))])
         return np.vstack([A @ J, pull * J / scale[:, None], fd])
 
-    if not np.isfinite(start).all() or not np.linalg.norm(R @ pb) > 0:
-        return x  # no torques to reproduce (an all-zero record, say)
     try:
         refined = least_squares(residual, x, jac=jacobian, x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12).x
     except (np.linalg.LinAlgError, ValueError):
@@ -243,10 +245,9 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
     prior = np.array([float(sp.sympify(e).xreplace(values)) for e in reg.standard])
     std = physically_consistent(base.matrix, pb, prior, len(reg.links))
     err = float(np.linalg.norm(base.matrix @ std - pb) / max(np.linalg.norm(pb), 1e-300))
-    R = np.linalg.qr(Ww, mode="r")
+    torques = None if condition > condition_limit else (np.linalg.qr(Ww, mode="r"), base.matrix, pb, prior)
     return Identification(base.names, pb, np.sqrt(np.clip(np.diag(cov), 0, None)), reg.names, std, err,
-                          (y - W @ pb).reshape(tau.shape), condition,
-                          _model_values(dyn, std, None if condition > condition_limit else (R, base.matrix, pb, prior)))
+                          (y - W @ pb).reshape(tau.shape), condition, _model_values(dyn, std, torques))
 
 
 def read_csv(path: str | Path, n: int) -> tuple[np.ndarray, ...]:

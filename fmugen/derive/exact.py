@@ -59,7 +59,7 @@ class Evaluator:
     def __init__(self, tape: Tape, kept: Sequence[sp.Symbol] = ()) -> None:
         self.tape = tape
         self.kept = tuple(kept)
-        self.ring: PolyRing = ring(list(self.kept), QQ)[0] if self.kept else ring([], QQ)[0]
+        self.ring: PolyRing = ring(list(self.kept), QQ)[0]
 
     def sample(self, exprs: Sequence[sp.Expr], angles: dict[sp.Symbol, tuple[QQ, QQ]],
                values: dict[sp.Symbol, QQ], seed: int = 0) -> list[PolyElement]:
