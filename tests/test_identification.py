@@ -253,7 +253,10 @@ def test_identify_from_a_simulated_trajectory(libs, tmp_path):
         J = _pseudo(result.standard[10 * b:10 * b + 10])
         assert np.linalg.eigvalsh(J).min() >= -1e-12 * max(1.0, np.abs(J).max()), b
     assert result.standard_base_error < 0.01
+    from fmugen.cli import main
+
     overlay = result.write_toml(tmp_path / "params.toml")
+    assert main(["info", str(MODELS / "puma560.toml"), "--parameters", str(overlay)]) == 0  # the CLI takes it
     model = fmugen.load_model(MODELS / "puma560.toml", parameters=overlay)  # what fmugen build reads
     values = {p.name: float(p.value) for p in model.parameters}
     refit = np.array([lib.inverse_dynamics(*x, params=values) for x in zip(q, qd, qdd)])
