@@ -98,25 +98,27 @@ def physically_consistent(K: np.ndarray, base: np.ndarray, prior: np.ndarray, n_
     return y
 
 
-def _body_moments(p: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
-    """Mass, principal moments about the centre of mass, and eigenvalues of the CoM part of the
-    pseudo-inertia (all >= 0: the triangle inequality) of a body's ten standard parameters."""
-    J = _pseudo(p)
-    m = J[3, 3]
-    S = J[:3, :3] - np.outer(J[:3, 3], J[:3, 3]) / m if m > 0 else J[:3, :3]
-    return m, np.linalg.eigvalsh(np.trace(S) * np.eye(3) - S), np.linalg.eigvalsh(S)
+def _body_moments(p: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per body of a stack of ten standard parameters (``p`` of length 10 k): the masses, the
+    principal moments about the centre of mass and the eigenvalues of the CoM part of the
+    pseudo-inertia (all >= 0: the triangle inequality), batched (k, k x 3, k x 3)."""
+    XX, XY, XZ, YY, YZ, ZZ, MX, MY, MZ, M = np.reshape(p, (-1, 10)).T
+    I = np.stack([np.stack([XX, XY, XZ], -1), np.stack([XY, YY, YZ], -1), np.stack([XZ, YZ, ZZ], -1)], -2)
+    h = np.stack([MX, MY, MZ], -1)
+    eye = np.eye(3)
+    S = 0.5 * np.trace(I, axis1=-2, axis2=-1)[:, None, None] * eye - I
+    m = np.where(M > 0, M, np.inf)  # no CoM for a massless body: its pseudo-inertia as it is
+    S = S - h[:, :, None] * h[:, None, :] / m[:, None, None]
+    return M, np.linalg.eigvalsh(np.trace(S, axis1=-2, axis2=-1)[:, None, None] * eye - S), np.linalg.eigvalsh(S)
 
 
-def _violations(pi: np.ndarray, n_bodies: int, strict: list[bool], scales: np.ndarray,
+def _violations(pi: np.ndarray, n_bodies: int, strict: np.ndarray, scales: np.ndarray,
                 margin: float = 0.0) -> np.ndarray:
     """How far each body is from a valid model link (all 0 when it is one; see :func:`_refine`)."""
-    out = []
-    for b in range(n_bodies):
-        m, moments, S = _body_moments(pi[10 * b:10 * b + 10])
-        out += [max(0.0, -m), max(0.0, margin - moments.min() / scales[b])]
-        out.append(max(0.0, margin - S.min() / scales[b]) if strict[b] else 0.0)
-    out += np.clip(-pi[10 * n_bodies:], 0, None).tolist()
-    return np.array(out)
+    m, moments, S = _body_moments(pi[:10 * n_bodies])
+    out = [np.clip(-m, 0, None), np.clip(margin - moments.min(1) / scales, 0, None),
+           np.where(strict, np.clip(margin - S.min(1) / scales, 0, None), 0.0), np.clip(-pi[10 * n_bodies:], 0, None)]
+    return np.concatenate(out)
 
 
 def _model_values(dyn: Dynamics, standard: np.ndarray, fit_torques: tuple | None = None) -> dict[str, float]:
@@ -178,7 +180,7 @@ def _refine(pi: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray], 
     for g in [list(g) for g in groups + [range(10 * n_bodies, len(standard))]]:
         if g:
             scale[g] = max(float(np.abs(standard[g]).max()), 1e-300)
-    strict = [_body_moments(prior[10 * b:10 * b + 10])[2].min() >= 0 for b in range(n_bodies)]
+    strict = _body_moments(prior[:10 * n_bodies])[2].min(1) >= 0
     scales = np.array([max(abs(np.trace(_pseudo(start[10 * b:10 * b + 10])[:3, :3])), 1e-300)
                        for b in range(n_bodies)])
     A = R @ K / norm
