@@ -35,7 +35,7 @@ def table(header: list[str], rows: list[list[object]]) -> str:
 
 
 #: The order of the sections in RESULTS.md.
-ORDER = ("derive", "scaling", "runtime", "fmu", "embedded", "corpus")
+ORDER = ("derive", "scaling", "runtime", "derivatives", "fmu", "embedded", "corpus")
 
 
 def write_section(name: str, body: str) -> Path:

@@ -1,6 +1,7 @@
 // Times fmugen's generated functions and Pinocchio's C++ algorithms on the same random states.
 //
-// Usage: bench MODEL.txt [STATES] [ROUNDS]. MODEL.txt (written by bench/runtime/run.py)
+// Usage: bench MODEL.txt [STATES] [ROUNDS] [GROUP]. GROUP is "dynamics" (default: M, S, g, ID,
+// FD) or "derivatives" (their derivatives and the regressors, derivatives.hpp). MODEL.txt (written by bench/runtime/run.py)
 // holds the model as Pinocchio joints and inertias; the generated functions of each fmugen
 // variant and Pinocchio's CasADi-generated functions come linked in through glue.c (variants.h).
 // This file does not depend on the model, so it is compiled once. Every (function,
@@ -46,6 +47,15 @@ static volatile double sink;
     std::nth_element(t.begin(), t.begin() + t.size() / 2, t.end());
     return t[t.size() / 2];
 }
+
+struct Task {
+    std::string fn, impl;
+    std::function<void(int)> call;
+    std::vector<double> t;
+    double diff, fd_err;
+};
+
+#include "derivatives.hpp"
 
 static double rel_diff(const double *a, const double *b, int n)
 {
@@ -133,10 +143,16 @@ int main(int argc, char **argv)
         return (double)(d / s);
     };
 
-    struct Task { std::string fn, impl; std::function<void(int)> call; std::vector<double> t; double diff, fd_err; };
     std::vector<Task> tasks;
+    const std::string group = argc > 4 ? argv[4] : "dynamics";
+    if (group == "derivatives") add_derivative_tasks(model, data, q, v, a, tau, tasks);
+    else if (group != "dynamics") {
+        std::fprintf(stderr, "unknown group %s\n", group.c_str());
+        return 2;
+    }
+    const bool dynamics = group == "dynamics";
     // Pinocchio's C++ library
-    {
+    if (dynamics) {
         double e = 0;
         for (int i = 0; i < n_check; ++i) { pin::aba(model, data, q[i], v[i], tau[i]); e = std::max(e, fd_error(i, data.ddq.data(), nullptr)); }
         tasks.push_back({"M", "pinocchio", [&](int i) { pin::crba(model, data, q[i]); sink = data.M(0, 0); }, {}, -1, -1});
@@ -148,7 +164,7 @@ int main(int argc, char **argv)
     // Pinocchio generated through CasADi
     std::vector<std::vector<long long>> iws;
     std::vector<std::vector<double>> ws;
-    for (int ci = 0; ci < N_CASADI_VARIANTS; ++ci) {
+    for (int ci = 0; dynamics && ci < N_CASADI_VARIANTS; ++ci) {
         const CasadiVariant &cv = CASADI_VARIANTS[ci];
         const char *names[5] = {"M", "S", "g", "ID", "FD"};
         for (int f = 0; f < 5; ++f) {
@@ -196,7 +212,7 @@ int main(int argc, char **argv)
     // fmugen
     std::vector<std::vector<double>> params;
     for (int vi = 0; vi < N_VARIANTS; ++vi) params.emplace_back(std::max(VARIANTS[vi].np, 1));
-    for (int vi = 0; vi < N_VARIANTS; ++vi) {
+    for (int vi = 0; dynamics && vi < N_VARIANTS; ++vi) {
         const Variant &var = VARIANTS[vi];
         var.defaults(params[vi].data());
         double *P = params[vi].data();

@@ -17,6 +17,20 @@ typedef struct {
     int (*ID)(const double *, const double *, const double *, const double *, double *);
     int (*FD)(const double *, const double *, const double *, const double *, double *);
     int (*friction)(const double *, const double *, const double *, double *);
+    /* derivatives (n x n row-major; dqdd_du n x nu) and the regressors (n x nY, n x nYb row-major) */
+    int (*IDd)(const double *, const double *, const double *, const double *, double *, double *);
+    int (*FDd)(const double *, const double *, const double *, const double *, double *, double *, double *);
+    int (*Y)(const double *, const double *, const double *, const double *, double *);
+    int (*Yb)(const double *, const double *, const double *, const double *, double *);
+    int nu, nY, nYb;
+    /* per column of Pinocchio's joint torque regressor (10 per body: m, mc, I about the joint
+       frame, Pinocchio's order), the column of fmugen's Y that multiplies the same parameter */
+    const int *pin_columns;
+    /* the columns of Y that the base regressor holds */
+    const int *base_columns;
+    /* the positions in p of the friction parameters (zeroed to compare with Pinocchio) */
+    const int *friction_parameters;
+    int n_friction;
 } Variant;
 
 /* CasADi's calling convention (CodeGenerator, casadi_int = long long) */
