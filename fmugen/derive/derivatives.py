@@ -10,7 +10,8 @@ derivatives ``df_k/dx_j`` are taken once with SymPy and reused for every directi
 ``dx_k/dd = sum_j df_k/dx_j dx_j/dd + df_k/dd``, each recorded as a new entry (hash-consed,
 so tangents that coincide are shared). This is the chain rule applied to the recorded
 recursions, not a finite difference, and it works for the free Lagrangian models too (their
-results are plain expressions: the direct partials).
+results are plain expressions: the direct partials). For a kinematic tree the velocity Jacobian
+takes a shortcut: ``d tau / d qd = 2 S + d f / d qd`` with the Christoffel-consistent S.
 """
 from __future__ import annotations
 
@@ -108,6 +109,19 @@ def jacobians(dyn: Dynamics) -> Jacobians:
     return cache["jacobians"]
 
 
+def _twice(tape: Tape, e: sp.Expr) -> sp.Expr:
+    """``2 e``, the factor folded into ``e``'s own entry when that is a number times a product
+    (most Christoffel entries are ``-1/2 x``: then ``2 e`` is ``-x``, not one more multiplication)."""
+    sign = 1
+    if e.is_Mul and len(e.args) == 2 and e.args[0] is sp.S.NegativeOne:
+        sign, e = -1, e.args[1]
+    if isinstance(e, TapeSymbol):
+        rhs = tape.definition(e)
+        if rhs.is_Mul and rhs.args[0].is_Number:
+            return sign * 2 * rhs
+    return sign * 2 * e
+
+
 def _jacobians(dyn: Dynamics) -> Jacobians:
     n = dyn.dof
     tangents = _Tangents(dyn.program.tape)
@@ -115,7 +129,19 @@ def _jacobians(dyn: Dynamics) -> Jacobians:
     tau = list(inverse_dynamics_vector(dyn))
     T, U = out["T"][0], out["U"][0]
     cols_q = [tangents.derivatives([*tau, T, U], x) for x in dyn.q]
-    cols_qd = [tangents.derivatives([*tau, T], x) for x in dyn.qd]
+    if dyn.model.lagrangian is None and dyn.model.links:
+        # a kinematic tree: tau = M qdd + S qd + g + f - J^T F with the Christoffel S, so
+        # d(S qd)/dqd = 2 S (the Christoffel symbols are symmetric); only the friction f = -Q
+        # (and T) need tangents in qd. About half the work of differentiating the recursion.
+        t = dyn.program.tape
+        S = out["S"]
+        friction = [-e for e in dyn.Q]
+        cols_qd = []
+        for i, x in enumerate(dyn.qd):
+            d = tangents.derivatives([*friction, T], x)
+            cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + [d[n]])
+    else:
+        cols_qd = [tangents.derivatives([*tau, T], x) for x in dyn.qd]
     Qe = list(out["Q_ext"]) if dyn.inputs else []
     cols_F = [tangents.derivatives(Qe, w) for w in dyn.inputs]
     return Jacobians(

@@ -109,6 +109,10 @@ class Tape:
         """Record each component of a vector."""
         return [self(e) for e in exprs]
 
+    def definition(self, sym: sp.Symbol) -> sp.Expr:
+        """The expression a tape symbol stands for (one level: in terms of earlier entries)."""
+        return self.entries[self._position[sym]][1]
+
     def is_parameter_only(self, sym: sp.Symbol) -> bool:
         """Whether a tape symbol depends on the parameters only (not on q, qd, ...)."""
         return isinstance(sym, TapeSymbol) and sym not in self._varying
