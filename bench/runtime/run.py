@@ -135,16 +135,16 @@ def glue(variants: list[Variant], casadi: list[tuple[str, str]]) -> str:
     lines += ["};", f"const int N_CASADI_VARIANTS = {len(casadi)};"]
     lines += [f'#include "{v.name}_dynamics.h"' for v in variants]
     for v in variants:
-        lines.append(f"static const int {v.name}_pin_columns[] = {{{', '.join(map(str, v.pin_columns))}}};")
-        lines.append(f"static const int {v.name}_base_columns[] = {{{', '.join(map(str, v.base_columns))}}};")
-        lines.append(f"static const int {v.name}_friction[] = {{{', '.join(map(str, v.friction or (-1,)))}}};")
+        lines.append(f"static const int bench_{v.name}_pin_columns[] = {{{', '.join(map(str, v.pin_columns))}}};")
+        lines.append(f"static const int bench_{v.name}_base_columns[] = {{{', '.join(map(str, v.base_columns))}}};")
+        lines.append(f"static const int bench_{v.name}_friction[] = {{{', '.join(map(str, v.friction or (-1,)))}}};")
     lines += ["const Variant VARIANTS[] = {"]
     for v in variants:
         fns = ", ".join(f"{v.name}_{f}" for f in (
             "mass_matrix", "coriolis_matrix", "gravity", "inverse_dynamics", "forward_dynamics", "friction",
             "inverse_dynamics_derivatives", "forward_dynamics_derivatives", "regressor", "base_regressor"))
         lines.append(f'    {{"{v.label}", {v.np}, {v.name}_default_parameters, {fns}, {v.nu}, {v.nY}, {v.nYb}, '
-                     f'{v.name}_pin_columns, {v.name}_base_columns, {v.name}_friction, {len(v.friction)}}},')
+                     f'bench_{v.name}_pin_columns, bench_{v.name}_base_columns, bench_{v.name}_friction, {len(v.friction)}}},')
     lines += ["};", f"const int N_VARIANTS = {len(variants)};", ""]
     return "\n".join(lines)
 

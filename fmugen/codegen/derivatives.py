@@ -9,7 +9,8 @@ Output: :class:`~fmugen.codegen.functions.Function` records for
 Forward dynamics follows from inverse dynamics at the accelerations it produces:
 ``tau(q, qd, qdd(q, qd, u)) = u`` gives ``dqdd/dx = -M^-1 dtau/dx`` (x = q, qd) and
 ``dqdd/du = M^-1 [I, J^T]`` (the generalized forces, then the external force components). The
-function factors M once (Cholesky), substitutes for qdd and then once per column.
+function factors M once (Cholesky, unrolled: :mod:`~fmugen.codegen.solve`), substitutes for qdd
+and then once per column.
 """
 from __future__ import annotations
 
@@ -20,6 +21,7 @@ from ..derive.derivatives import forward_dynamics_rhs, jacobians, lagrangian_der
 from .config import CConfig
 from .functions import Function, argument_slots, declarations
 from .printer import CPrinter
+from .solve import add_ops, factor_lines, substitute_lines
 
 
 def _split(tape, order: list[int], printer: CPrinter) -> list[str]:
@@ -30,21 +32,6 @@ def _split(tape, order: list[int], printer: CPrinter) -> list[str]:
     if fixed and rest:
         body.append("/* from here on, terms that depend on the state */")
     return body + [printer.entry(tape, i) for i in rest]
-
-
-def _column_solve(cfg: CConfig, matrix: str, n: int, cols: int) -> list[str]:
-    """C lines replacing each column of the n x cols row-major ``matrix`` by M^-1 times it."""
-    return [
-        f"for (i = 0; i < {cols}; ++i) {{",
-        f"    for (j = 0; j < {n}; ++j) {{",
-        f"        b[j] = {matrix}[j * {cols} + i];",
-        "    }",
-        f"    {cfg.linalg('substitute')}(A, b, {n});",
-        f"    for (j = 0; j < {n}; ++j) {{",
-        f"        {matrix}[j * {cols} + i] = b[j];",
-        "    }",
-        "}",
-    ]
 
 
 def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
@@ -83,42 +70,51 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
         ("p", "q", "qd", "qdd", *(("fext",) if nf else ()), "dtau_dq", "dtau_dqd"),
         ("dtau_dq", "dtau_dqd"), id_picked, printer)
 
-    # forward dynamics derivatives: M and the right-hand side first, then the tangents at qdd
+    # forward dynamics derivatives: M and the right-hand side first, factor and solve for qdd
+    # (unrolled, see solve.py), then the tangents at qdd, each column solved as it is computed
     out = dyn.program.outputs
     rhs = forward_dynamics_rhs(dyn)
-    upper = [(r, s) for r in range(n) for s in range(r, n)]
-    # the lower triangle of M (all the factor reads) and the right-hand side
-    first = [(f"A[{s * n + r}]", out["M"][r, s]) for r, s in upper] + [(f"b[{k}]", rhs[k]) for k in range(n)]
-    first_order = tape.closure([e for _, e in first])
+    M = out["M"]
+    first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
+    first_order = tape.closure(first)
     body = _split(tape, first_order, fd_printer)
-    body += [f"{lhs} = {fd_printer.doprint(e)};" for lhs, e in first]
-    body += [f"status = {config.linalg('factor')}(A, {n});", "if (status != FMUGEN_OK) {",
-             "    return status;", "}", f"{config.linalg('substitute')}(A, b, {n});",
-             f"for (i = 0; i < {n}; ++i) {{", "    qdd[i] = b[i];", "}",
-             "(void)qdd; /* not every model's tangents depend on the accelerations */"]
-    tangents = [(f"dqdd_dq[{k * n + i}]", -J.dtau_dq[k, i]) for k, i in cells]
-    tangents += [(f"dqdd_dqd[{k * n + i}]", -J.dtau_dqd[k, i]) for k, i in cells]
+    lines, solve_ops = factor_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), config)
+    body += lines
+    lines, ops = substitute_lines(n, lambda i: fd_printer.doprint(rhs[i]), lambda i: f"qdd[{i}]", config)
+    body += lines + ["(void)qdd; /* not every model's tangents depend on the accelerations */"]
+    solve_ops = add_ops(solve_ops, ops)
+    tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
     seen = set(first_order)
-    later = [i for i in tape.closure([e for _, e in tangents] + list(J.dQe_dF)) if i not in seen]
+    later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]
     body.append("/* the tangents of inverse dynamics at these accelerations */")
     body += [fd_printer.entry(tape, i) for i in later]
-    body += [f"{lhs} = {fd_printer.doprint(e)};" for lhs, e in tangents]
-    body += [f"dqdd_du[{k * nu + j}] = {config.literal(1.0 if j == k else 0.0)};"
-             for k in range(n) for j in range(n)]
-    body += [f"dqdd_du[{k * nu + n + j}] = {fd_printer.doprint(J.dQe_dF[k, j])};"
-             for k in range(n) for j in range(nf)]
-    body += _column_solve(config, "dqdd_dq", n, n) + _column_solve(config, "dqdd_dqd", n, n)
-    body += _column_solve(config, "dqdd_du", n, nu)
-    fd_ops = tape.operations([e for _, e in first + tangents] + list(J.dQe_dF))
+
+    def column(name, cols, c, value):
+        """Solve for column c of the n x cols row-major output ``name`` (value(k): its entry
+        in row k before the solve, a SymPy expression)."""
+        def rhs_c(k):
+            e = sp.sympify(value(k))
+            return None if e == 0 else fd_printer.doprint(e)
+        return substitute_lines(n, rhs_c, lambda k: f"{name}[{k * cols + c}]", config)
+
+    for name, cols, value in (
+        ("dqdd_dq", n, lambda c: lambda k: -J.dtau_dq[k, c]),
+        ("dqdd_dqd", n, lambda c: lambda k: -J.dtau_dqd[k, c]),
+        ("dqdd_du", nu, lambda c: (lambda k: 1 if k == c else 0) if c < n else (lambda k: J.dQe_dF[k, c - n])),
+    ):
+        for c in range(cols):
+            lines, ops = column(name, cols, c, value(c))
+            body += lines
+            solve_ops = add_ops(solve_ops, ops)
+    fd_ops = add_ops(tape.operations(first + tangents + list(J.dQe_dF)), solve_ops)
     forward = make(
         "forward_dynamics_derivatives",
         "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"
         + (f", u holding the {n} generalized forces and then the {nf} external force components" if nf else "")
         + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1"
-        + (" [I, J^T]" if nf else ""),
+        + (" [I, J^T]" if nf else "") + " (the op count includes the unrolled Cholesky solves)",
         ("p", "q", "qd", "u", "dqdd_dq", "dqdd_dqd", "dqdd_du"), ("dqdd_dq", "dqdd_dqd", "dqdd_du"),
-        body, fd_ops,
-        (f"{real} A[{n * n}];", f"{real} b[{n}];", f"{real} qdd[{n}];", "int status;", "int i;", "int j;"))
+        body, fd_ops, (f"{real} qdd[{n}];",))
 
     energy_picked = [(f"dT_dq[{i}]", J.dT_dq[i]) for i in range(n)]
     energy_picked += [(f"dT_dqd[{i}]", J.dT_dqd[i]) for i in range(n)]

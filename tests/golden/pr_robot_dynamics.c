@@ -276,15 +276,10 @@ int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     return FMUGEN_OK;
 }
 
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 */
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) */
 int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du)
 {
-    double A[4];
-    double b[2];
     double qdd[2];
-    int status;
-    int i;
-    int j;
     if (p == NULL || q == NULL || qd == NULL || u == NULL || dqdd_dq == NULL || dqdd_dqd == NULL || dqdd_du == NULL) {
         return FMUGEN_ERR_NULL;
     }
@@ -311,18 +306,23 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x83 = x69 + x80;
     const double x84 = x70 + x81;
     const double x86 = x0*x84 + x1*x83;
-    A[0] = x26;
-    A[2] = -x9;
-    A[3] = x8;
-    b[0] = u[0] + x86;
-    b[1] = u[1] - x82;
-    status = fmugen_cholesky_factor(A, 2);
-    if (status != FMUGEN_OK) {
-        return status;
+    const double d0 = (x26);
+    const double L0_0 = sqrt(d0);
+    const double r0 = 1.0/L0_0;
+    const double L1_0 = ((-x9))*r0;
+    const double d1 = (x8) - L1_0*L1_0;
+    const double L1_1 = sqrt(d1);
+    const double r1 = 1.0/L1_1;
+    if (!(d0 > 0 && d1 > 0) || !isfinite(d0 + d1)) {
+        return FMUGEN_ERR_NOT_PD;
     }
-    fmugen_cholesky_substitute(A, b, 2);
-    for (i = 0; i < 2; ++i) {
-        qdd[i] = b[i];
+    {
+        const double z0 = ((u[0] + x86))*r0;
+        const double z1 = ((u[1] - x82) - L1_0*z0)*r1;
+        const double w1 = (z1)*r1;
+        qdd[1] = w1;
+        const double w0 = (z0 - L1_0*w1)*r0;
+        qdd[0] = w0;
     }
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
@@ -349,44 +349,47 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x93 = x67 + x91;
     const double x94 = -x69 + x89;
     const double x95 = x0*x72 + x0*x94 + x1*x93 - x1*x73;
-    dqdd_dq[0] = 0;
-    dqdd_dq[1] = x95;
-    dqdd_dq[2] = 0;
-    dqdd_dq[3] = -x92;
-    dqdd_dqd[0] = 0;
-    dqdd_dqd[1] = x51;
-    dqdd_dqd[2] = x49;
-    dqdd_dqd[3] = 0;
-    dqdd_du[0] = 1.0;
-    dqdd_du[1] = 0.0;
-    dqdd_du[2] = 0.0;
-    dqdd_du[3] = 1.0;
-    for (i = 0; i < 2; ++i) {
-        for (j = 0; j < 2; ++j) {
-            b[j] = dqdd_dq[j * 2 + i];
-        }
-        fmugen_cholesky_substitute(A, b, 2);
-        for (j = 0; j < 2; ++j) {
-            dqdd_dq[j * 2 + i] = b[j];
-        }
+    {
+        dqdd_dq[2] = 0.0;
+        dqdd_dq[0] = 0.0;
     }
-    for (i = 0; i < 2; ++i) {
-        for (j = 0; j < 2; ++j) {
-            b[j] = dqdd_dqd[j * 2 + i];
-        }
-        fmugen_cholesky_substitute(A, b, 2);
-        for (j = 0; j < 2; ++j) {
-            dqdd_dqd[j * 2 + i] = b[j];
-        }
+    {
+        const double z0 = ((x95))*r0;
+        const double z1 = ((-x92) - L1_0*z0)*r1;
+        const double w1 = (z1)*r1;
+        dqdd_dq[3] = w1;
+        const double w0 = (z0 - L1_0*w1)*r0;
+        dqdd_dq[1] = w0;
     }
-    for (i = 0; i < 2; ++i) {
-        for (j = 0; j < 2; ++j) {
-            b[j] = dqdd_du[j * 2 + i];
-        }
-        fmugen_cholesky_substitute(A, b, 2);
-        for (j = 0; j < 2; ++j) {
-            dqdd_du[j * 2 + i] = b[j];
-        }
+    {
+        const double z1 = ((x49))*r1;
+        const double w1 = (z1)*r1;
+        dqdd_dqd[2] = w1;
+        const double w0 = (-(L1_0*w1))*r0;
+        dqdd_dqd[0] = w0;
+    }
+    {
+        const double z0 = ((x51))*r0;
+        const double z1 = (-(L1_0*z0))*r1;
+        const double w1 = (z1)*r1;
+        dqdd_dqd[3] = w1;
+        const double w0 = (z0 - L1_0*w1)*r0;
+        dqdd_dqd[1] = w0;
+    }
+    {
+        const double z0 = ((1))*r0;
+        const double z1 = (-(L1_0*z0))*r1;
+        const double w1 = (z1)*r1;
+        dqdd_du[2] = w1;
+        const double w0 = (z0 - L1_0*w1)*r0;
+        dqdd_du[0] = w0;
+    }
+    {
+        const double z1 = ((1))*r1;
+        const double w1 = (z1)*r1;
+        dqdd_du[3] = w1;
+        const double w0 = (-(L1_0*w1))*r0;
+        dqdd_du[1] = w0;
     }
     return FMUGEN_OK;
 }

@@ -76,7 +76,7 @@ int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_rob
 /* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (16 adds, 28 muls, 2 function calls) */
 int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *dtau_dq, pr_robot_real *dtau_dqd);
 
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (25 adds, 40 muls, 2 function calls) */
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (32 adds, 76 muls, 4 function calls) */
 int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
 
 /* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (13 adds, 40 muls, 2 function calls) */

@@ -1,0 +1,100 @@
+"""Cholesky factorization and substitutions of a small dense SPD matrix, unrolled into C lines.
+
+Input: the dimension n, the C expressions of the matrix entries and of each right-hand side, and
+the :class:`~fmugen.codegen.config.CConfig`. Output: lines of straight-line C (strings only) and
+their operation counts.
+
+Used where one factor serves many right-hand sides (``dqdd/dx = -M^-1 dtau/dx``, 3n columns):
+unrolled, the factor and the substitutions are one basic block with the expressions around them,
+so the compiler schedules them together, and each row costs one reciprocal instead of one
+division per right-hand side (the divisions of a loop-based substitution are a serial chain).
+Entries known to be zero (the unit columns of ``M^-1``) are skipped.
+"""
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from .config import CConfig
+
+
+def _ops(adds: int = 0, muls: int = 0) -> dict[str, int]:
+    return {"adds": adds, "muls": muls, "funcs": 0}
+
+
+def factor_lines(n: int, entry: Callable[[int, int], str], config: CConfig) -> tuple[list[str], dict[str, int]]:
+    """``M = L L^T``: declares ``L<i>_<j>`` (j <= i) and ``r<i> = 1 / L<i>_<i>``, then returns
+    ``FMUGEN_ERR_NOT_PD`` unless every pivot is positive and finite.
+
+    Parameters
+    ----------
+    n
+        The dimension.
+    entry
+        ``entry(i, j)`` is the C expression of ``M[i][j]`` for ``j <= i`` (the lower triangle).
+    config
+        The real type and its literals.
+    """
+    real, one = config.real, config.literal(1.0)
+    sqrt = "sqrtf" if config.precision == "float" else "sqrt"
+    lines, ops = [], _ops()
+    for i in range(n):
+        for j in range(i + 1):
+            products = [f"L{i}_{k}*L{j}_{k}" for k in range(j)]
+            s = " - ".join([f"({entry(i, j)})", *products])
+            ops["adds"] += len(products)
+            ops["muls"] += len(products)
+            if i == j:
+                lines += [f"const {real} d{i} = {s};", f"const {real} L{i}_{i} = {sqrt}(d{i});",
+                          f"const {real} r{i} = {one}/L{i}_{i};"]
+                ops["funcs"] += 1
+                ops["muls"] += 1
+            else:
+                lines.append(f"const {real} L{i}_{j} = ({s})*r{j};")
+                ops["muls"] += 1
+    positive = " && ".join(f"d{i} > 0" for i in range(n))
+    total = " + ".join(f"d{i}" for i in range(n))
+    lines += [f"if (!({positive}) || !isfinite({total})) {{", "    return FMUGEN_ERR_NOT_PD;", "}"]
+    return lines, ops
+
+
+def substitute_lines(n: int, rhs: Callable[[int], str | None], out: Callable[[int], str],
+                     config: CConfig) -> tuple[list[str], dict[str, int]]:
+    """One solve ``x = L^-T L^-1 b`` after :func:`factor_lines`, in a block of its own.
+
+    ``rhs(i)`` is the C expression of ``b_i`` (``None`` for a zero), ``out(i)`` the lvalue that
+    receives ``x_i``.
+    """
+    real = config.real
+    lines, ops = ["{"], _ops()
+    z: dict[int, bool] = {}
+    for i in range(n):  # L z = b
+        b = rhs(i)
+        products = [f"L{i}_{k}*z{k}" for k in range(i) if z[k]]
+        z[i] = bool(products) or b is not None
+        if not z[i]:
+            continue
+        s = " - ".join([f"({b})", *products]) if b is not None else "-(" + " + ".join(products) + ")"
+        lines.append(f"    const {real} z{i} = ({s})*r{i};")
+        ops["adds"] += len(products) - (b is None)
+        ops["muls"] += len(products) + 1
+    w: dict[int, bool] = {}
+    for i in reversed(range(n)):  # L^T x = z
+        products = [f"L{k}_{i}*w{k}" for k in range(i + 1, n) if w[k]]
+        w[i] = bool(products) or z[i]
+        if not w[i]:
+            lines.append(f"    {out(i)} = {config.literal(0.0)};")
+            continue
+        s = " - ".join([f"z{i}", *products]) if z[i] else "-(" + " + ".join(products) + ")"
+        lines.append(f"    const {real} w{i} = ({s})*r{i};")
+        lines.append(f"    {out(i)} = w{i};")
+        ops["adds"] += len(products) - (not z[i])
+        ops["muls"] += len(products) + 1
+    return lines + ["}"], ops
+
+
+def add_ops(*counts: dict[str, int]) -> dict[str, int]:
+    """The sum of operation counts (keys of the first)."""
+    return {k: sum(c.get(k, 0) for c in counts) for k in counts[0]}
+
+
+__all__ = ["add_ops", "factor_lines", "substitute_lines"]
