@@ -4,8 +4,8 @@ Usage: ``python bench/derivatives.py [model ...] [--runs 3]`` (default: panda). 
 programs as bench/runtime/run.py (its ``build``: fmugen's C with symbolic and with fixed
 parameters, gcc -O2 and gcc -O3 -march=native; Pinocchio's prebuilt libpinocchio_default either
 way) and runs them on bench.cpp's ``derivatives`` task group (bench/runtime/derivatives.hpp):
-every (function, implementation) timed in each of 51 rounds in a shuffled order, one pass over
-1000 random states per round, after checking on all 1000 states that fmugen's results agree with
+every (function, implementation) timed in each of 501 rounds in a shuffled order, one pass over
+100 random states per round, after checking on those states that fmugen's results agree with
 Pinocchio's. Writes the ``derivatives`` section of bench/RESULTS.md.
 
 Targets: issue 10, forward and inverse dynamics derivatives ≤ 0.5 x computeABADerivatives and
@@ -31,6 +31,11 @@ ROWS = (
     ("Y", "regressor", "regressor", "Y", "computeJointTorqueRegressor", 0.3),
     ("Yb", "base_regressor", "base regressor", "Y", "computeJointTorqueRegressor", 0.3),
 )
+
+
+#: Each round times one pass over STATES states (short passes: on a shared machine a pass is then
+#: seldom preempted, and the median over the rounds is that of undisturbed passes).
+STATES, ROUNDS = 100, 501
 
 
 def table(runs: list[dict], ops: dict) -> str:
@@ -65,6 +70,13 @@ def operations(name: str, ops: dict) -> str:
                           "FD derivatives"], rows)
 
 
+def load() -> str:
+    """The 1, 5 and 15 minute load averages."""
+    import os
+
+    return " / ".join(f"{x:.1f}" for x in os.getloadavg())
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("models", nargs="*", default=["panda"])
@@ -74,8 +86,9 @@ def main(argv: list[str] | None = None) -> int:
         f"Machine: {results.machine()}. Pinocchio {runtime.pin_version()}. The programs of bench/runtime "
         "(one per optimisation level of fmugen's generated C; Pinocchio's library is the prebuilt "
         "libpinocchio_default either way, compiled by its packagers) on the task group `derivatives` "
-        "(bench/runtime/derivatives.hpp): every (function, implementation) timed in each of 51 rounds in a "
-        f"shuffled order, one pass over 1000 random states per round; {args.runs} runs of each program, "
+        f"(bench/runtime/derivatives.hpp): every (function, implementation) timed in each of {ROUNDS} rounds in a "
+        f"shuffled order, one pass over {STATES} random states per round (short passes, so that few are "
+        f"preempted on a shared machine; load average {load()} when it started); {args.runs} runs of each program, "
         "alternating; µs = median over runs of the median over rounds; ratio = fmugen / Pinocchio measured in "
         "the same process (median over the runs).",
         "What each side computes. Pinocchio: `computeRNEADerivatives` (dtau/dq, dtau/dv, and M as a by-product), "
@@ -86,7 +99,7 @@ def main(argv: list[str] | None = None) -> int:
         "(forward dynamics by Cholesky of M, then dqdd/dx = −M⁻¹ dtau/dx at those qdd, and dqdd/du = M⁻¹, "
         "full n × n), both *with* the model's friction; `regressor` (10 columns per body in fmugen's order, "
         "then the drives' Fv and Fc columns) and `base_regressor` (its independent columns). Agreement, "
-        "checked on all 1000 timed states before timing: max over them of max|a − b| / max(1, max|b|) per "
+        "checked on all the timed states before timing: max over them of max|a − b| / max(1, max|b|) per "
         "matrix; fmugen's friction Jacobians (the difference of the symbolic build's dtau/dx at the default "
         "parameters and with the friction parameters zeroed) are added to Pinocchio's dtau/dx and taken out of "
         "fmugen's dqdd/dx (+ M⁻¹ F_x, Pinocchio at τ − f); the symbolic build with zeroed friction is also "
@@ -94,7 +107,7 @@ def main(argv: list[str] | None = None) -> int:
         "columns."]
     for name in args.models:
         exes, model_file, ops = runtime.build(name, runtime.CACHE / "runtime" / name)
-        runs = runtime.run(exes, model_file, args.runs, group="derivatives")
+        runs = runtime.run(exes, model_file, args.runs, group="derivatives", states=STATES, rounds=ROUNDS)
         for opt in runtime.OPTIMISATIONS:
             sections.append(f"### {name} ({models.source(models.load(name))}), {runtime.FLAGS[opt]}\n\n"
                             + table(runs[opt], ops))

@@ -244,17 +244,19 @@ def build(name: str, folder: Path) -> tuple[dict[str, Path], Path, dict]:
     return exes, folder / "model.txt", ops
 
 
-def run(exes: dict[str, Path], model_file: Path, runs: int, group: str = "dynamics") -> dict[str, list[dict]]:
+def run(exes: dict[str, Path], model_file: Path, runs: int, group: str = "dynamics", states: int = 1000,
+        rounds: int = 51) -> dict[str, list[dict]]:
     """Run each program ``runs`` times, alternating in a shuffled order; per optimisation level a
     list (one per run) mapping (function, implementation) to (µs, max rel diff, FD error).
-    ``group``: bench.cpp's task group, ``dynamics`` (M, S, g, ID, FD) or ``derivatives``."""
+    ``group``: bench.cpp's task group, ``dynamics`` (M, S, g, ID, FD) or ``derivatives``; each
+    task is timed in ``rounds`` rounds of one pass over ``states`` random states."""
     import random
 
     out: dict[str, list[dict]] = {opt: [] for opt in exes}
     rng = random.Random(1)
     for _ in range(runs):
         for opt in rng.sample(sorted(exes), len(exes)):
-            text = subprocess.run([str(exes[opt]), str(model_file), "1000", "51", group], check=True, capture_output=True,
+            text = subprocess.run([str(exes[opt]), str(model_file), str(states), str(rounds), group], check=True, capture_output=True,
                                   text=True).stdout
             rows = {}
             for line in text.splitlines():
