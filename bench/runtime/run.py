@@ -11,7 +11,8 @@ beside the repository; ``pip install cmeel-eigen`` for Eigen's headers) and link
 optimisation level of the generated C (gcc -O2, gcc -O3 -march=native). Everything built goes to
 ``$FMUGEN_BENCH_CACHE`` (default ``~/.cache/fmugen-bench``), outside the repository; the two
 C++ programs are compiled once. Runs each program ``--runs`` times, alternating, and writes the
-tables to bench/RESULTS.md.
+tables to bench/RESULTS.md. bench/derivatives.py runs the same programs on their other task group
+(derivatives and regressors against Pinocchio's library, bench/runtime/derivatives.hpp).
 """
 from __future__ import annotations
 
