@@ -236,11 +236,17 @@ int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     /* from here on, terms that depend on the state */
     const double x0 = cos(q[1]);
     const double x1 = sin(q[1]);
+    const double x20 = -qd[1]*x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
     const double x36 = p[1]*x32;
     const double x43 = -p[1]*x31;
+    const double x44 = x35 + x43;
+    const double x46 = -x44 + x20;
+    const double x47 = x20 + x44;
+    const double x49 = x0*x46;
+    const double x51 = x0*x47;
     const double x61 = -qdd[0]*x1;
     const double x62 = -qdd[0]*x0;
     const double x63 = qd[1]*x32 + x61;
@@ -259,43 +265,21 @@ int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x93 = x67 + x91;
     const double x94 = -x69 + x89;
     const double x95 = x0*x72 + x0*x94 + x1*x93 - x1*x73;
-    const double x97 = -p[1]*x1;
-    const double x98 = -p[1]*x0;
-    const double x99 = -qd[1]*x0;
-    const double x100 = qd[1]*x1;
-    const double x101 = -x5*x99;
-    const double x102 = p[1]*x99;
-    const double x103 = p[1]*x100;
-    const double x104 = x0*x35 + x31*x98 - x1*x36 - x32*x97;
-    const double x105 = -qd[1]*x98;
-    const double x106 = qd[1]*x97;
-    const double x107 = x101 + x104;
-    const double x108 = x102 + x105;
-    const double x109 = x103 + x106;
-    const double x110 = x0*x109 + x1*x108;
-    const double x112 = -qd[1]*x5 + x35;
-    const double x113 = x112 + x43;
-    const double x114 = x0*x113;
     dtau_dq[0] = 0;
     dtau_dq[1] = -x95;
     dtau_dq[2] = 0;
     dtau_dq[3] = x92;
-    dtau_dqd[0] = -x110;
-    dtau_dqd[1] = -x114;
-    dtau_dqd[2] = x107;
+    dtau_dqd[0] = 0;
+    dtau_dqd[1] = -x51;
+    dtau_dqd[2] = -x49;
     dtau_dqd[3] = 0;
     return FMUGEN_OK;
 }
 
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 */
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) */
 int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du)
 {
-    double A[4];
-    double b[2];
     double qdd[2];
-    int status;
-    int i;
-    int j;
     if (p == NULL || q == NULL || qd == NULL || u == NULL || dqdd_dq == NULL || dqdd_dqd == NULL || dqdd_du == NULL) {
         return FMUGEN_ERR_NULL;
     }
@@ -322,22 +306,33 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x83 = x69 + x80;
     const double x84 = x70 + x81;
     const double x86 = x0*x84 + x1*x83;
-    A[0] = x26;
-    A[2] = -x9;
-    A[3] = x8;
-    b[0] = u[0] + x86;
-    b[1] = u[1] - x82;
-    status = fmugen_cholesky_factor(A, 2);
-    if (status != FMUGEN_OK) {
-        return status;
+    const double d0 = (x26);
+    const double L0_0 = sqrt(d0);
+    const double r0 = 1.0/L0_0;
+    const double L1_0 = ((-x9))*r0;
+    const double d1 = (x8) - L1_0*L1_0;
+    const double L1_1 = sqrt(d1);
+    const double r1 = 1.0/L1_1;
+    if (!(d0 > 0 && d1 > 0) || !isfinite(d0 + d1)) {
+        return FMUGEN_ERR_NOT_PD;
     }
-    fmugen_cholesky_substitute(A, b, 2);
-    for (i = 0; i < 2; ++i) {
-        qdd[i] = b[i];
+    {
+        const double z0 = ((u[0] + x86))*r0;
+        const double z1 = ((u[1] - x82) - L1_0*z0)*r1;
+        const double w1 = (z1)*r1;
+        qdd[1] = w1;
+        const double w0 = (z0 - L1_0*w1)*r0;
+        qdd[0] = w0;
     }
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
+    const double x20 = -qd[1]*x5;
     const double x43 = -p[1]*x31;
+    const double x44 = x35 + x43;
+    const double x46 = -x44 + x20;
+    const double x47 = x20 + x44;
+    const double x49 = x0*x46;
+    const double x51 = x0*x47;
     const double x61 = -qdd[0]*x1;
     const double x62 = -qdd[0]*x0;
     const double x63 = qd[1]*x32 + x61;
@@ -354,61 +349,47 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x93 = x67 + x91;
     const double x94 = -x69 + x89;
     const double x95 = x0*x72 + x0*x94 + x1*x93 - x1*x73;
-    const double x97 = -p[1]*x1;
-    const double x98 = -p[1]*x0;
-    const double x99 = -qd[1]*x0;
-    const double x100 = qd[1]*x1;
-    const double x101 = -x5*x99;
-    const double x102 = p[1]*x99;
-    const double x103 = p[1]*x100;
-    const double x104 = x0*x35 + x31*x98 - x1*x36 - x32*x97;
-    const double x105 = -qd[1]*x98;
-    const double x106 = qd[1]*x97;
-    const double x107 = x101 + x104;
-    const double x108 = x102 + x105;
-    const double x109 = x103 + x106;
-    const double x110 = x0*x109 + x1*x108;
-    const double x112 = -qd[1]*x5 + x35;
-    const double x113 = x112 + x43;
-    const double x114 = x0*x113;
-    dqdd_dq[0] = 0;
-    dqdd_dq[1] = x95;
-    dqdd_dq[2] = 0;
-    dqdd_dq[3] = -x92;
-    dqdd_dqd[0] = x110;
-    dqdd_dqd[1] = x114;
-    dqdd_dqd[2] = -x107;
-    dqdd_dqd[3] = 0;
-    dqdd_du[0] = 1.0;
-    dqdd_du[1] = 0.0;
-    dqdd_du[2] = 0.0;
-    dqdd_du[3] = 1.0;
-    for (i = 0; i < 2; ++i) {
-        for (j = 0; j < 2; ++j) {
-            b[j] = dqdd_dq[j * 2 + i];
-        }
-        fmugen_cholesky_substitute(A, b, 2);
-        for (j = 0; j < 2; ++j) {
-            dqdd_dq[j * 2 + i] = b[j];
-        }
+    {
+        dqdd_dq[2] = 0.0;
+        dqdd_dq[0] = 0.0;
     }
-    for (i = 0; i < 2; ++i) {
-        for (j = 0; j < 2; ++j) {
-            b[j] = dqdd_dqd[j * 2 + i];
-        }
-        fmugen_cholesky_substitute(A, b, 2);
-        for (j = 0; j < 2; ++j) {
-            dqdd_dqd[j * 2 + i] = b[j];
-        }
+    {
+        const double z0 = ((x95))*r0;
+        const double z1 = ((-x92) - L1_0*z0)*r1;
+        const double w1 = (z1)*r1;
+        dqdd_dq[3] = w1;
+        const double w0 = (z0 - L1_0*w1)*r0;
+        dqdd_dq[1] = w0;
     }
-    for (i = 0; i < 2; ++i) {
-        for (j = 0; j < 2; ++j) {
-            b[j] = dqdd_du[j * 2 + i];
-        }
-        fmugen_cholesky_substitute(A, b, 2);
-        for (j = 0; j < 2; ++j) {
-            dqdd_du[j * 2 + i] = b[j];
-        }
+    {
+        const double z1 = ((x49))*r1;
+        const double w1 = (z1)*r1;
+        dqdd_dqd[2] = w1;
+        const double w0 = (-(L1_0*w1))*r0;
+        dqdd_dqd[0] = w0;
+    }
+    {
+        const double z0 = ((x51))*r0;
+        const double z1 = (-(L1_0*z0))*r1;
+        const double w1 = (z1)*r1;
+        dqdd_dqd[3] = w1;
+        const double w0 = (z0 - L1_0*w1)*r0;
+        dqdd_dqd[1] = w0;
+    }
+    {
+        const double z0 = ((1))*r0;
+        const double z1 = (-(L1_0*z0))*r1;
+        const double w1 = (z1)*r1;
+        dqdd_du[2] = w1;
+        const double w0 = (z0 - L1_0*w1)*r0;
+        dqdd_du[0] = w0;
+    }
+    {
+        const double z1 = ((1))*r1;
+        const double w1 = (z1)*r1;
+        dqdd_du[3] = w1;
+        const double w0 = (-(L1_0*w1))*r0;
+        dqdd_du[1] = w0;
     }
     return FMUGEN_OK;
 }
@@ -436,12 +417,12 @@ int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, 
     const double x96 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
     const double x97 = -p[1]*x1;
     const double x98 = -p[1]*x0;
-    const double x111 = (1.0/2.0)*x33 + (1.0/2.0)*p[0]*qd[0] + (1.0/2.0)*x31*x97 + (1.0/2.0)*x32*x98 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
-    const double x115 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*x8 - 1.0/2.0*x31*x5;
+    const double x99 = (1.0/2.0)*x33 + (1.0/2.0)*p[0]*qd[0] + (1.0/2.0)*x31*x97 + (1.0/2.0)*x32*x98 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
+    const double x100 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*x8 - 1.0/2.0*x31*x5;
     dT_dq[0] = 0;
     dT_dq[1] = x96;
-    dT_dqd[0] = x111;
-    dT_dqd[1] = x115;
+    dT_dqd[0] = x99;
+    dT_dqd[1] = x100;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;
@@ -464,25 +445,25 @@ int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real 
     const double x42 = x32*x5;
     const double x43 = -p[1]*x31;
     const double x96 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x116 = -x31*x5;
-    const double x117 = -((1.0/2.0)*x35 + (1.0/2.0)*x43)*x31 - 1.0/2.0*qd[1]*x116;
-    const double x118 = (1.0/2.0)*qd[1]*x10 - 1.0/2.0*x0*x35 - 1.0/2.0*x0*x43;
-    const double x119 = -1.0/2.0*x42 - 1.0/2.0*x32*x5;
-    const double x120 = (1.0/2.0)*qd[1]*x10 - ((1.0/2.0)*x35 + (1.0/2.0)*x43)*x0;
+    const double x101 = -x31*x5;
+    const double x102 = -((1.0/2.0)*x35 + (1.0/2.0)*x43)*x31 - 1.0/2.0*qd[1]*x101;
+    const double x103 = (1.0/2.0)*qd[1]*x10 - 1.0/2.0*x0*x35 - 1.0/2.0*x0*x43;
+    const double x104 = -1.0/2.0*x42 - 1.0/2.0*x32*x5;
+    const double x105 = (1.0/2.0)*qd[1]*x10 - ((1.0/2.0)*x35 + (1.0/2.0)*x43)*x0;
     phi[0] = 0;
     phi[1] = x96;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;
-    dphi_dq[3] = x117;
+    dphi_dq[3] = x102;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
-    dphi_dqd[2] = x120;
-    dphi_dqd[3] = x119;
+    dphi_dqd[2] = x105;
+    dphi_dqd[3] = x104;
     dmom_dq[0] = 0;
-    dmom_dq[1] = x118;
+    dmom_dq[1] = x103;
     dmom_dq[2] = 0;
-    dmom_dq[3] = x119;
+    dmom_dq[3] = x104;
     return FMUGEN_OK;
 }
 
