@@ -28,6 +28,14 @@
 
 #define NQ FMUGEN_NQ
 #define NX (2 * FMUGEN_NQ) /* continuous states x = [q, qd] */
+/* Stages of the symplectic integrator's Gauss-Legendre collocation (2: order
+ * 4, 3: order 6) and its workspace in doubles: the s n x s n Newton Jacobian
+ * and four n x n stage matrices (fmugen_symplectic.c). */
+#ifndef FMUGEN_GL_STAGES
+#define FMUGEN_GL_STAGES 3
+#endif
+#define FMUGEN_SYMPLECTIC_WORK_SIZE                                                           \
+    ((FMUGEN_GL_STAGES * NQ) * (FMUGEN_GL_STAGES * NQ) + 4 * NQ * NQ)
 
 #if defined(__GNUC__)
 #if defined(__MINGW32__)
@@ -108,6 +116,7 @@ typedef struct {
     double stop_time;
     double h_carry; /* dopri5 step size carried between steps (0: choose) */
     double work[FMUGEN_INTEGRATOR_WORK_SIZE(NX)];
+    double symplectic_work[FMUGEN_SYMPLECTIC_WORK_SIZE]; /* scratch of fmugen_symplectic */
 } fmugen_instance;
 
 /* ---- State machine (fmugen_instance.c) ----
@@ -265,12 +274,14 @@ fmugen_status fmugen_check_solver_settings(const fmugen_instance *inst);
  * point. */
 fmugen_status fmugen_do_step(fmugen_instance *inst, const char *func, double t, double h);
 
-/* ---- Variational (symplectic) integrator (fmugen_symplectic.c) ----
- * Fixed steps of at most max_step over [t0, t1] of x = [q, qd] with the
- * instance's parameters and held inputs; all-or-nothing like the others. */
+/* ---- Symplectic integrator (fmugen_symplectic.c) ----
+ * Gauss-Legendre collocation on (q, p = M qd): fixed steps of at most
+ * max_step over [t0, t1] of x = [q, qd] with the instance's parameters and
+ * held inputs; all-or-nothing like the others. work:
+ * FMUGEN_SYMPLECTIC_WORK_SIZE doubles (the instance's symplectic_work). */
 #define FMUGEN_SYMPLECTIC_ERR_NEWTON (-6) /* Newton's method did not converge */
 int fmugen_symplectic(const fmugen_instance *inst, double t0, double t1, double *x,
-                      double max_step, long max_steps, fmugen_integ_stats *st);
+                      double max_step, long max_steps, double *work, fmugen_integ_stats *st);
 
 /* ---- Partial derivatives (fmugen_jacobian.c) ----
  * Directional (adjoint = 0: sensitivity[nu] = J seed[nk]) or adjoint

@@ -190,7 +190,7 @@ fmugen_status fmugen_do_step(fmugen_instance *inst, const char *func, double t, 
                         FMUGEN_MAX_STEPS_PER_CALL, inst->work, &st);
     } else if (inst->integrator == FMUGEN_INTEGRATOR_SYMPLECTIC) {
         rc = fmugen_symplectic(inst, 0.0, t1 - t0, x, inst->r[FMUGEN_SLOT_MAX_STEP],
-                               FMUGEN_MAX_STEPS_PER_CALL, &st);
+                               FMUGEN_MAX_STEPS_PER_CALL, inst->symplectic_work, &st);
     } else {
         fmugen_log_error(inst, ERR, "%s: invalid solver.integrator %d", func, inst->integrator);
         inst->state = ST_ERROR;

@@ -1,12 +1,15 @@
-"""solver.integrator = symplectic: the variational implicit-midpoint integrator inside doStep.
-A conservative double pendulum keeps a bounded energy error over a long run (no drift), the
-method is of order 2, and it agrees with dopri5 on short runs, forced and with friction too."""
+"""solver.integrator = symplectic: 3-stage Gauss-Legendre collocation on (q, p = M qd) inside
+doStep. A conservative double pendulum keeps a bounded energy error over a long run (no drift,
+where rk4 drifts), the method is of order 6 against a tight dopri5 reference, and it agrees with
+a tight dopri5 on short runs, forced and with friction too."""
 from __future__ import annotations
 
 import numpy as np
 from fmpy import simulate_fmu
 
 SYMPLECTIC = 3
+#: dopri5 at the runtime's tightest tolerances: the independent reference.
+TIGHT = {"solver.rtol": 1e-14, "solver.atol": 1e-16, "solver.max_step": 1e-3}
 
 
 def _run(path, stop, h, start, interval=None, **extra):
@@ -17,30 +20,38 @@ def _run(path, stop, h, start, interval=None, **extra):
 
 def test_energy_error_stays_bounded_over_a_long_run(fmu, fmi_version):
     path = fmu("double_pendulum", fmi_version)
-    r = _run(path, 200.0, 2e-3, {"q[1]": 1.0, "q[2]": 0.5}, interval=0.05)
+    r = _run(path, 200.0, 1e-2, {"q[1]": 1.0, "q[2]": 0.5}, interval=0.05)
     dE = np.abs(r["E"] - r["E"][0])
     scale = float(np.max(r["T"]))
     first, last = dE[r["time"] <= 20.0].max(), dE[r["time"] >= 180.0].max()
     assert scale > 1.0
-    assert dE.max() <= 5e-4 * scale  # O(h^2) (1.4e-4 here), bounded
+    # O(h^6): 2.7e-8 here at h = 10 ms (the implicit midpoint rule had 1.4e-4 at 2 ms), bounded
+    assert dE.max() <= 2e-7 * scale
     assert last <= 2.0 * first, (first, last)
-    # rk4 at the same step drifts: its energy error grows over the run
+    # rk4 drifts: its energy error grows over the run
     rk4 = simulate_fmu(str(path), stop_time=200.0, output_interval=0.05, output=["E"],
                        start_values={"q[1]": 1.0, "q[2]": 0.5, "solver.integrator": 2, "solver.max_step": 2e-2})
     e = np.abs(rk4["E"] - rk4["E"][0])
     assert e[rk4["time"] >= 180.0].max() > 2.0 * e[rk4["time"] <= 20.0].max()
 
 
-def test_order_two(fmu, fmi_version):
+def test_order_six(fmu, fmi_version):
+    """Halving h divides the error at t = 1 s by 2^6 = 64 (order 4 would give 16, order 8 256).
+    The steps divide the 0.1 s communication step (a doStep cuts itself into equal steps), are in
+    the asymptotic range (at 40 ms the ratio is still 21) and keep the errors (5e-10 to 2e-12)
+    well above the reference's (about 1e-14)."""
     path = fmu("double_pendulum", fmi_version)
     start = {"q[1]": 1.0, "q[2]": 0.5}
-    ref = simulate_fmu(str(path), stop_time=1.0, output_interval=0.1, start_values=start, output=["q[1]", "q[2]"])
-    errors = []
-    for h in (1e-2, 5e-3, 2.5e-3):
+    ref = simulate_fmu(str(path), stop_time=1.0, output_interval=0.1, start_values={**start, **TIGHT},
+                       output=["q[1]", "q[2]"])
+
+    def error(h):
         r = _run(path, 1.0, h, start, interval=0.1)
-        errors.append(max(abs(r["q[1]"][-1] - ref["q[1]"][-1]), abs(r["q[2]"][-1] - ref["q[2]"][-1])))
-    for coarse, fine in zip(errors, errors[1:]):
-        assert 3.5 <= coarse / fine <= 4.5, errors
+        return max(abs(r["q[1]"][-1] - ref["q[1]"][-1]), abs(r["q[2]"][-1] - ref["q[2]"][-1]))
+
+    for coarse, fine in ((2.5e-2, 1.25e-2), (2e-2, 1e-2)):
+        ratio = error(coarse) / error(fine)
+        assert 48.0 <= ratio <= 80.0, (coarse, ratio)
 
 
 def test_agrees_with_dopri5_forced_and_with_friction(fmu, fmi_version):
@@ -48,10 +59,11 @@ def test_agrees_with_dopri5_forced_and_with_friction(fmu, fmi_version):
                         ("pendulum", {"q[1]": 0.5, "u[1]": 0.3}),
                         ("pr_robot", {"q[2]": 0.3, "qd[1]": 0.2, "u[1]": 0.5, "u[2]": -0.2})]:
         path = fmu(name, fmi_version)
-        ref = simulate_fmu(str(path), stop_time=2.0, output_interval=1e-2, start_values=start, output=["q[1]", "q[2]"]
-                           if name != "pendulum" else ["q[1]"])
+        ref = simulate_fmu(str(path), stop_time=2.0, output_interval=1e-2, start_values={**start, **TIGHT},
+                           output=["q[1]"])
         r = simulate_fmu(str(path), stop_time=2.0, output_interval=1e-2,
                          start_values={**start, "solver.integrator": SYMPLECTIC, "solver.max_step": 1e-3},
                          output=["q[1]"])
-        assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) <= 1e-5, name
+        # O(h^6) at 1 ms: the differences are 1e-15 to 4e-14 (this test allowed 1e-5 at order 2)
+        assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) <= 1e-11, name
         assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) > 0  # really another integrator
