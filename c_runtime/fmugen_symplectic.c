@@ -1,6 +1,7 @@
 /* fmugen_symplectic.c - the integrator of solver.integrator = symplectic:
- * Gauss-Legendre collocation with FMUGEN_GL_STAGES = 3 stages (order 6) on
- * the canonical (q, p = M(q) qd),
+ * Gauss-Legendre collocation with s = FMUGEN_GL_STAGES = 3 stages (order 6;
+ * -DFMUGEN_GL_STAGES=2 builds order 4, e.g. with CC="cc -DFMUGEN_GL_STAGES=2",
+ * for comparison) on the canonical (q, p = M(q) qd),
  *     dq/dt = qd,  dp/dt = phi(q, qd) + u,  phi = dL/dq + Q,
  * with the inputs held over the step and the friction and external forces Q
  * entering dp/dt as forces (Lagrange-d'Alembert). The unknowns of a step of
@@ -14,7 +15,12 @@
  * stage momenta P_i = M(Q_i) V_i written through the stage velocities: it is
  * symplectic and symmetric (a conservative model's energy error stays bounded
  * instead of drifting) and of order 2s. The state stays x = [q, qd]; p =
- * M(q) qd at the start of the doStep, qd = M(q)^-1 p at its end.
+ * M(q) qd at the start of the doStep, qd = M(q)^-1 p at its end; q and p
+ * are summed with compensation over the steps of a doStep.
+ * Why 3 stages (bench/symplectic.py, the passive Panda): at 1 ms a step costs
+ * about 1.5 times the 2-stage one, but the energy error is about 1e-10 of
+ * max T instead of 2e-7, and at equal cost (3 stages at 2 ms) still 40 times
+ * smaller.
  *
  * Newton's method with the exact Jacobian
  *     dR_i/dV_k = d_ik M_i + h a_ik (C_i - B_k) - h^2 sum_j a_ij a_jk A_j

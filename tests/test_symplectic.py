@@ -1,11 +1,14 @@
 """solver.integrator = symplectic: 3-stage Gauss-Legendre collocation on (q, p = M qd) inside
 doStep. A conservative double pendulum keeps a bounded energy error over a long run (no drift,
-where rk4 drifts), the method is of order 6 against a tight dopri5 reference, and it agrees with
-a tight dopri5 on short runs, forced and with friction too."""
+where rk4 drifts), the method is of order 6 against a tight dopri5 reference (the 2-stage build
+of order 4), and it agrees with a tight dopri5 on short runs, forced and with friction too."""
 from __future__ import annotations
 
 import numpy as np
 from fmpy import simulate_fmu
+
+import fmugen
+from conftest import dynamics
 
 SYMPLECTIC = 3
 #: dopri5 at the runtime's tightest tolerances: the independent reference.
@@ -35,12 +38,10 @@ def test_energy_error_stays_bounded_over_a_long_run(fmu, fmi_version):
     assert e[rk4["time"] >= 180.0].max() > 2.0 * e[rk4["time"] <= 20.0].max()
 
 
-def test_order_six(fmu, fmi_version):
-    """Halving h divides the error at t = 1 s by 2^6 = 64 (order 4 would give 16, order 8 256).
-    The steps divide the 0.1 s communication step (a doStep cuts itself into equal steps), are in
-    the asymptotic range (at 40 ms the ratio is still 21) and keep the errors (5e-10 to 2e-12)
-    well above the reference's (about 1e-14)."""
-    path = fmu("double_pendulum", fmi_version)
+def _order_ratios(path):
+    """Errors at t = 1 s of the double pendulum for two step halvings, over each other. The steps
+    divide the 0.1 s communication step (a doStep cuts itself into equal steps) and are in the
+    asymptotic range; the reference is dopri5 at the tightest tolerances (error about 1e-14)."""
     start = {"q[1]": 1.0, "q[2]": 0.5}
     ref = simulate_fmu(str(path), stop_time=1.0, output_interval=0.1, start_values={**start, **TIGHT},
                        output=["q[1]", "q[2]"])
@@ -49,9 +50,25 @@ def test_order_six(fmu, fmi_version):
         r = _run(path, 1.0, h, start, interval=0.1)
         return max(abs(r["q[1]"][-1] - ref["q[1]"][-1]), abs(r["q[2]"][-1] - ref["q[2]"][-1]))
 
-    for coarse, fine in ((2.5e-2, 1.25e-2), (2e-2, 1e-2)):
-        ratio = error(coarse) / error(fine)
-        assert 48.0 <= ratio <= 80.0, (coarse, ratio)
+    return [error(coarse) / error(fine) for coarse, fine in ((2.5e-2, 1.25e-2), (2e-2, 1e-2))]
+
+
+def test_order_six(fmu, fmi_version):
+    """Halving h divides the error by 2^6 = 64 (order 4 would give 16, order 8 256); the errors
+    are 5e-10 to 2e-12, and at 40 ms the ratio is still 21 (pre-asymptotic)."""
+    for ratio in _order_ratios(fmu("double_pendulum", fmi_version)):
+        assert 48.0 <= ratio <= 80.0, ratio
+
+
+def test_two_stages_build_order_four(tmp_path, monkeypatch):
+    """-DFMUGEN_GL_STAGES=2, the comparison build of bench/symplectic.py, is the 2-stage method:
+    order 4, ratio 2^4 = 16."""
+    from fmugen.fmu.build import find_compiler
+
+    monkeypatch.setenv("CC", " ".join([*find_compiler(), "-DFMUGEN_GL_STAGES=2"]))
+    path = fmugen.build_fmu(dynamics("double_pendulum"), tmp_path / "double_pendulum.fmu")
+    for ratio in _order_ratios(path):
+        assert 13.0 <= ratio <= 19.0, ratio
 
 
 def test_agrees_with_dopri5_forced_and_with_friction(fmu, fmi_version):
