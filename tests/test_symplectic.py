@@ -1,18 +1,23 @@
 """solver.integrator = symplectic: 3-stage Gauss-Legendre collocation on (q, p = M qd) inside
 doStep. A conservative double pendulum keeps a bounded energy error over a long run (no drift,
 where rk4 drifts), the method is of order 6 against a tight dopri5 reference (the 2-stage build
-of order 4), and it agrees with a tight dopri5 on short runs, forced and with friction too."""
+of order 4), and it agrees with a tight dopri5 on short runs, forced and with friction too. A
+failed step commits nothing."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from fmpy import simulate_fmu
+from fmpy.fmi1 import FMICallException
 
 import fmugen
 from conftest import dynamics
+from fmi_helpers import Instance
 
 SYMPLECTIC = 3
 #: dopri5 at the runtime's tightest tolerances: the independent reference.
 TIGHT = {"solver.rtol": 1e-14, "solver.atol": 1e-16, "solver.max_step": 1e-3}
+OFF_TIME, OFF_HCARRY, OFF_REAL = 56, 72, 80  # fields of a state blob (fmugen_fmustate.c)
 
 
 def _run(path, stop, h, start, interval=None, **extra):
@@ -84,3 +89,29 @@ def test_agrees_with_dopri5_forced_and_with_friction(fmu, fmi_version):
         # O(h^6) at 1 ms: the differences are 1e-15 to 4e-14 (this test allowed 1e-5 at order 2)
         assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) <= 1e-11, name
         assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) > 0  # really another integrator
+
+
+@pytest.mark.parametrize("qd, message", [(1e150, "symplectic: Newton's method did not converge at t=0 (h=1)"),
+                                         (1e154, "qd[1] is NaN at t=0")])
+def test_a_failed_step_leaves_the_last_communication_point(fmu, fmi_version, qd, message):
+    """Absurd speeds over one 1 s step: Newton's method fails (or overflows to NaN); the time,
+    q, qd and every other Real stay those before the step."""
+    inst = Instance(fmu("double_pendulum", fmi_version))
+    if inst.version == 2:
+        inst.fmu.setupExperiment(startTime=0.0)
+    inst.set_reals({"solver.max_step": 1.0, "q[1]": 1.0, "qd[1]": qd})
+    (inst.fmu.setInteger if inst.version == 2 else inst.fmu.setInt64)([inst.vr["solver.integrator"]], [SYMPLECTIC])
+    if inst.version == 2:
+        inst.fmu.enterInitializationMode()
+    else:
+        inst.fmu.enterInitializationMode(startTime=0.0)
+    inst.fmu.exitInitializationMode()
+    before = inst.serialize(inst.get_state())
+    with pytest.raises(FMICallException):
+        inst.do_step(0.0, 1.0)
+    assert message in inst.errors()[-1], inst.errors()
+    after = inst.serialize(inst.get_state())  # (allowed in the Error state the failure left)
+    assert after[OFF_TIME:OFF_HCARRY + 8] == before[OFF_TIME:OFF_HCARRY + 8]
+    assert after[OFF_REAL:-8] == before[OFF_REAL:-8]
+    assert list(inst.get("q[1]", "qd[1]")) == [1.0, qd]
+    inst.fmu.terminate(), inst.fmu.freeInstance()
