@@ -17,8 +17,9 @@ Output: a table and the section ``symplectic`` of bench/RESULTS.md:
   and once with the FMU's defaults) at several tolerances: max |E - E0| / max T up to 10, 100 and
   1,000 s (how its error grows), and the tolerance whose final error is nearest the 3-stage
   method's, chosen for the timing;
-* wall times, median of ``--runs`` interleaved runs (3-stage, 2-stage, the chosen dopri5), and
-  the Newton iterations per step from the logSolver statistics of a short run.
+* wall times, median of ``--runs`` interleaved runs (3-stage, 2-stage, 3-stage at twice the step,
+  the chosen dopri5), and the Newton iterations per step from the logSolver statistics of a 10 s
+  run.
 """
 from __future__ import annotations
 
@@ -64,7 +65,10 @@ def simulate(path: Path, stop: float, settings: dict[str, float]) -> tuple[float
     upto = {mark: float(dE[t <= mark + 1e-9].max()) / scale for mark in (10.0, 100.0, 1000.0) if mark <= stop}
     windows = [float(dE[(t >= a) & (t <= a + window + 1e-9)].max()) / scale
                for a in np.arange(0.0, stop - 1e-9, window)]
+    mean_first = float(dE[t <= window].mean()) / scale
+    mean_last = float(dE[t >= stop - window].mean()) / scale
     return wall, {"max": float(dE.max()) / scale, "first": first, "last": last, "ratio": last / first,
+                  "mean_ratio": mean_last / mean_first,
                   "upto": upto, "windows": windows, "max_T": scale, "window": window}
 
 
@@ -129,7 +133,8 @@ def main(argv: list[str] | None = None) -> int:
     sym = {"solver.integrator": 3, "solver.max_step": args.step}
     with tempfile.TemporaryDirectory() as tmp:
         paths = {s: build(model, Path(tmp), s) for s in (3, 2)}
-        iterations = {s: newton_stats(paths[s], s, args.step) for s in (3, 2)}
+        iterations = {(s, h): newton_stats(paths[s], s, h) for s, h in ((3, args.step), (2, args.step),
+                                                                        (3, 2 * args.step))}
         # dopri5 at each tolerance, once (its energy error over time)
         scan = {}
         for label, rtol, atol, max_step in DOPRI5:
@@ -137,11 +142,11 @@ def main(argv: list[str] | None = None) -> int:
             scan[label] = simulate(paths[3], args.stop, settings)
             print("dopri5", label, f"{scan[label][0]:.1f} s", scan[label][1]["upto"], flush=True)
         # timing: the two symplectic builds and the chosen dopri5, interleaved
-        walls: dict[str, list[float]] = {"gl3": [], "gl2": [], "dopri5": []}
+        walls: dict[str, list[float]] = {"gl3": [], "gl2": [], "gl3x2": [], "dopri5": []}
         figures: dict[str, dict] = {}
         chosen = None
         for run in range(args.runs):
-            for key in ("gl3", "gl2", "dopri5"):
+            for key in walls:
                 if key == "dopri5":
                     if chosen is None:
                         target = math.log(figures["gl3"]["last"])
@@ -151,6 +156,8 @@ def main(argv: list[str] | None = None) -> int:
                     settings = {"solver.integrator": 1, "solver.rtol": rtol, "solver.atol": atol,
                                 "solver.max_step": max_step}
                     wall, fig = simulate(paths[3], args.stop, settings)
+                elif key == "gl3x2":  # at twice the step: about the cost of 2 stages at the step
+                    wall, fig = simulate(paths[3], args.stop, {**sym, "solver.max_step": 2 * args.step})
                 else:
                     wall, fig = simulate(paths[int(key[-1])], args.stop, sym)
                 walls[key].append(wall)
@@ -159,16 +166,18 @@ def main(argv: list[str] | None = None) -> int:
     median = {k: statistics.median(v) for k, v in walls.items()}
     w = figures["gl3"]["window"]
     goal = lambda f: "met" if f["max"] <= 1e-6 and f["ratio"] <= 2.0 else "**missed**"  # noqa: E731
-    rows = [[f"symplectic, {s} stages (order {2 * s})", f"{args.step * 1e3:g} ms", fmt(f["max"]), fmt(f["first"]),
-             fmt(f["last"]), f"{f['ratio']:.2f} ({goal(f)})", f"{iterations[s]:.2f}", f"{median[k]:.1f}"]
-            for s, k in ((3, "gl3"), (2, "gl2")) for f in [figures[k]]]
+    rows = [[f"symplectic, {s} stages (order {2 * s})", f"{h * 1e3:g} ms", fmt(f["max"]), fmt(f["first"]),
+             fmt(f["last"]), f"{f['ratio']:.2f} ({goal(f)})", f"{f['mean_ratio']:.2f}",
+             f"{iterations[s, h]:.2f}", f"{median[k]:.1f}"]
+            for s, k, h in ((3, "gl3", args.step), (2, "gl2", args.step), (3, "gl3x2", 2 * args.step))
+            for f in [figures[k]]]
     d = figures["dopri5"]
     rows.append([f"dopri5, rtol {chosen} (chosen)", "adaptive", fmt(d["max"]), fmt(d["first"]), fmt(d["last"]),
-                 f"{d['ratio']:.2f}", "", f"{median['dopri5']:.1f}"])
+                 f"{d['ratio']:.2f}", f"{d['mean_ratio']:.2f}", "", f"{median['dopri5']:.1f}"])
     marks = [m for m in (10.0, 100.0, 1000.0) if m <= args.stop]
     scan_rows = [[label, f"{rtol:g} / {atol:g}", f"{max_step:g}", *(fmt(scan[label][1]["upto"][m]) for m in marks),
                   f"{scan[label][0]:.1f}"] for label, rtol, atol, max_step in DOPRI5]
-    window_rows = [[k, *(fmt(x) for x in figures[k]["windows"])] for k in ("gl3", "gl2", "dopri5")]
+    window_rows = [[k, *(fmt(x) for x in figures[k]["windows"])] for k in walls]
     body = "\n\n".join([
         "## Energy over a long run: symplectic against dopri5 (bench/symplectic.py)",
         f"Machine: {results.machine()}; load average {os.getloadavg()[0]:.1f} at the end (the 2 cores are "
@@ -178,7 +187,10 @@ def main(argv: list[str] | None = None) -> int:
         f"The issue's goal: at most 1e-6 over the run, and the last {w:g} s at most twice the first {w:g} s. "
         f"Wall time: median of {args.runs} interleaved runs, seconds.",
         results.table(["integrator", "step", "max error", f"first {w:g} s", f"last {w:g} s", "last / first",
-                       "Newton iterations per step", "wall"], rows),
+                       "last / first, means", "Newton iterations per step", "wall"], rows),
+        "`last / first, means`: the same ratio of the mean errors over the two windows, which the "
+        "short fast phases of the motion (the spikes in the window table below) move less than the "
+        "maxima. The 3-stage method at twice the step costs about what the 2-stage one costs at the step.",
         "dopri5's energy error over time (max up to t), each tolerance once; max step 0.1 s (the "
         "communication step, so the tolerance alone sets the step) except for `default`, the FMU's "
         "defaults (max step 1 ms):",
