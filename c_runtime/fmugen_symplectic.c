@@ -17,10 +17,11 @@
  * instead of drifting) and of order 2s. The state stays x = [q, qd]; p =
  * M(q) qd at the start of the doStep, qd = M(q)^-1 p at its end; q and p
  * are summed with compensation over the steps of a doStep.
- * Why 3 stages (bench/symplectic.py, the passive Panda): at 1 ms a step costs
- * about 1.5 times the 2-stage one, but the energy error is about 1e-10 of
- * max T instead of 2e-7, and at equal cost (3 stages at 2 ms) still 40 times
- * smaller.
+ * Why 3 stages (bench/symplectic.py, the passive Panda over 1,000 s): at 1 ms
+ * it takes 1.6 times the 2-stage method's time, but its energy error is
+ * 3e-10 of max T instead of 2e-7; at 2 ms it takes less time than the 2-stage
+ * method at 1 ms and its error (5e-9) is still 36 times smaller. Both need 2
+ * Newton iterations per step.
  *
  * Newton's method with the exact Jacobian
  *     dR_i/dV_k = d_ik M_i + h a_ik (C_i - B_k) - h^2 sum_j a_ij a_jk A_j
