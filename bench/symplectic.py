@@ -3,8 +3,8 @@
 Usage: ``python bench/symplectic.py [--stop 1000] [--step 1e-3] [--runs 3]``.
 
 Input: the Panda (tests/data/panda.urdf, fingers locked at 0) as an FMI 2 FMU, built twice: as
-shipped (``solver.integrator = symplectic`` is 3-stage Gauss-Legendre, order 6) and with
-``-DFMUGEN_GL_STAGES=2`` (2 stages, order 4, for comparison). Passive: the viscous and Coulomb
+shipped (``solver.integrator = symplectic`` is 2-stage Gauss-Legendre, order 4) and with
+``-DFMUGEN_GL_STAGES=3`` (3 stages, order 6, for comparison). Passive: the viscous and Coulomb
 friction parameters set to 0, no inputs; from q = (0, -0.3, 0, -2.2, 0, 2.0, 0.8) at rest.
 FMPy ``simulate_fmu`` (co-simulation, output interval 0.1 s) over ``--stop`` seconds, outputs T
 and E.
@@ -94,13 +94,14 @@ def newton_stats(path: Path, stages: int, step: float) -> float:
 
 
 def build(model, folder: Path, stages: int) -> Path:
-    """The FMU, with ``-DFMUGEN_GL_STAGES=<stages>`` added to the compiler command if not 3."""
+    """The FMU, with ``-DFMUGEN_GL_STAGES=<stages>`` added to the compiler command if not 2 (the
+    default)."""
     import fmugen
     from fmugen.fmu.build import find_compiler
 
     old = os.environ.get("CC")
     try:
-        if stages != 3:
+        if stages != 2:
             os.environ["CC"] = " ".join([*find_compiler(), f"-DFMUGEN_GL_STAGES={stages}"])
         return fmugen.build_fmu(model, folder / f"panda_gl{stages}.fmu")
     finally:
@@ -166,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
     median = {k: statistics.median(v) for k, v in walls.items()}
     w = figures["gl3"]["window"]
     goal = lambda f: "met" if f["max"] <= 1e-6 and f["ratio"] <= 2.0 else "**missed**"  # noqa: E731
-    rows = [[f"symplectic, {s} stages (order {2 * s})", f"{h * 1e3:g} ms", fmt(f["max"]), fmt(f["first"]),
+    rows = [[f"symplectic, {s} stages (order {2 * s}){', the default' if s == 2 else ''}", f"{h * 1e3:g} ms", fmt(f["max"]), fmt(f["first"]),
              fmt(f["last"]), f"{f['ratio']:.2f} ({goal(f)})", f"{f['mean_ratio']:.2f}",
              f"{iterations[s, h]:.2f}", f"{median[k]:.1f}"]
             for s, k, h in ((3, "gl3", args.step), (2, "gl2", args.step), (3, "gl3x2", 2 * args.step))

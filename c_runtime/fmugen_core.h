@@ -32,7 +32,7 @@
  * 4, 3: order 6) and its workspace in doubles: the s n x s n Newton Jacobian
  * and four n x n stage matrices (fmugen_symplectic.c). */
 #ifndef FMUGEN_GL_STAGES
-#define FMUGEN_GL_STAGES 3
+#define FMUGEN_GL_STAGES 2
 #endif
 #define FMUGEN_SYMPLECTIC_WORK_SIZE                                                           \
     ((FMUGEN_GL_STAGES * NQ) * (FMUGEN_GL_STAGES * NQ) + 4 * NQ * NQ)

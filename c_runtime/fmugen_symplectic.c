@@ -1,7 +1,7 @@
 /* fmugen_symplectic.c - the integrator of solver.integrator = symplectic:
- * Gauss-Legendre collocation with s = FMUGEN_GL_STAGES = 3 stages (order 6;
- * -DFMUGEN_GL_STAGES=2 builds order 4, e.g. with CC="cc -DFMUGEN_GL_STAGES=2",
- * for comparison) on the canonical (q, p = M(q) qd),
+ * Gauss-Legendre collocation with s = FMUGEN_GL_STAGES = 2 stages (order 4;
+ * -DFMUGEN_GL_STAGES=3 builds order 6, e.g. with CC="cc -DFMUGEN_GL_STAGES=3")
+ * on the canonical (q, p = M(q) qd),
  *     dq/dt = qd,  dp/dt = phi(q, qd) + u,  phi = dL/dq + Q,
  * with the inputs held over the step and the friction and external forces Q
  * entering dp/dt as forces (Lagrange-d'Alembert). The unknowns of a step of
@@ -17,11 +17,13 @@
  * instead of drifting) and of order 2s. The state stays x = [q, qd]; p =
  * M(q) qd at the start of the doStep, qd = M(q)^-1 p at its end; q and p
  * are summed with compensation over the steps of a doStep.
- * Why 3 stages (bench/symplectic.py, the passive Panda over 1,000 s): at 1 ms
- * it takes 1.6 times the 2-stage method's time, but its energy error is
- * 3e-10 of max T instead of 2e-7; at 2 ms it takes less time than the 2-stage
- * method at 1 ms and its error (5e-9) is still 36 times smaller. Both need 2
- * Newton iterations per step.
+ * Why 2 stages by default (bench/symplectic.py, the passive Panda over
+ * 1,000 s at 1 ms): its energy error, 2e-7 of max T, is within the 1e-6 asked
+ * for, the last 100 s no worse than the first, at 0.6 times the 3-stage
+ * method's time. The 3-stage build is 500 times more accurate (3e-10), and at
+ * 2 ms cheaper than 2 stages at 1 ms; its per-window maxima (1e-11 to 3e-10)
+ * swing with the motion's fast phases by more than a factor of 2 without a
+ * trend. Both need 2 Newton iterations per step.
  *
  * Newton's method with the exact Jacobian
  *     dR_i/dV_k = d_ik M_i + h a_ik (C_i - B_k) - h^2 sum_j a_ij a_jk A_j

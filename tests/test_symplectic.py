@@ -1,7 +1,7 @@
-"""solver.integrator = symplectic: 3-stage Gauss-Legendre collocation on (q, p = M qd) inside
+"""solver.integrator = symplectic: 2-stage Gauss-Legendre collocation on (q, p = M qd) inside
 doStep. A conservative double pendulum keeps a bounded energy error over a long run (no drift,
-where rk4 drifts), the method is of order 6 against a tight dopri5 reference (the 2-stage build
-of order 4), and it agrees with a tight dopri5 on short runs, forced and with friction too. A
+where rk4 drifts), the method is of order 4 against a tight dopri5 reference (the 3-stage build
+of order 6), and it agrees with a tight dopri5 on short runs, forced and with friction too. A
 failed step commits nothing."""
 from __future__ import annotations
 
@@ -33,8 +33,9 @@ def test_energy_error_stays_bounded_over_a_long_run(fmu, fmi_version):
     scale = float(np.max(r["T"]))
     first, last = dE[r["time"] <= 20.0].max(), dE[r["time"] >= 180.0].max()
     assert scale > 1.0
-    # O(h^6): 2.7e-8 here at h = 10 ms (the implicit midpoint rule had 1.4e-4 at 2 ms), bounded
-    assert dE.max() <= 2e-7 * scale
+    # O(h^4): 3.9e-6 of max T here at h = 10 ms (3 stages: 2.7e-8; the implicit midpoint rule
+    # had 1.2e-5 at 2 ms), bounded
+    assert dE.max() <= 1e-5 * scale
     assert last <= 2.0 * first, (first, last)
     # rk4 drifts: its energy error grows over the run
     rk4 = simulate_fmu(str(path), stop_time=200.0, output_interval=0.05, output=["E"],
@@ -58,22 +59,22 @@ def _order_ratios(path):
     return [error(coarse) / error(fine) for coarse, fine in ((2.5e-2, 1.25e-2), (2e-2, 1e-2))]
 
 
-def test_order_six(fmu, fmi_version):
-    """Halving h divides the error by 2^6 = 64 (order 4 would give 16, order 8 256); the errors
-    are 5e-10 to 2e-12, and at 40 ms the ratio is still 21 (pre-asymptotic)."""
+def test_order_four(fmu, fmi_version):
+    """Halving h divides the error by 2^4 = 16 (order 2 would give 4, order 6 64)."""
     for ratio in _order_ratios(fmu("double_pendulum", fmi_version)):
-        assert 48.0 <= ratio <= 80.0, ratio
+        assert 13.0 <= ratio <= 19.0, ratio
 
 
-def test_two_stages_build_order_four(tmp_path, monkeypatch):
-    """-DFMUGEN_GL_STAGES=2, the comparison build of bench/symplectic.py, is the 2-stage method:
-    order 4, ratio 2^4 = 16."""
+def test_three_stages_build_order_six(tmp_path, monkeypatch):
+    """-DFMUGEN_GL_STAGES=3, the comparison build of bench/symplectic.py, is the 3-stage method:
+    order 6, ratio 2^6 = 64 (the errors are 5e-10 to 2e-12; at 40 ms the ratio is still 21,
+    pre-asymptotic)."""
     from fmugen.fmu.build import find_compiler
 
-    monkeypatch.setenv("CC", " ".join([*find_compiler(), "-DFMUGEN_GL_STAGES=2"]))
+    monkeypatch.setenv("CC", " ".join([*find_compiler(), "-DFMUGEN_GL_STAGES=3"]))
     path = fmugen.build_fmu(dynamics("double_pendulum"), tmp_path / "double_pendulum.fmu")
     for ratio in _order_ratios(path):
-        assert 13.0 <= ratio <= 19.0, ratio
+        assert 48.0 <= ratio <= 80.0, ratio
 
 
 def test_agrees_with_dopri5_forced_and_with_friction(fmu, fmi_version):
@@ -86,17 +87,23 @@ def test_agrees_with_dopri5_forced_and_with_friction(fmu, fmi_version):
         r = simulate_fmu(str(path), stop_time=2.0, output_interval=1e-2,
                          start_values={**start, "solver.integrator": SYMPLECTIC, "solver.max_step": 1e-3},
                          output=["q[1]"])
-        # O(h^6) at 1 ms: the differences are 1e-15 to 4e-14 (this test allowed 1e-5 at order 2)
-        assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) <= 1e-11, name
+        # O(h^4) at 1 ms: the differences are up to 1.2e-11 (3 stages: 4e-14; order 2 needed 1e-5)
+        assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) <= 1e-10, name
         assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) > 0  # really another integrator
 
 
 @pytest.mark.parametrize("qd, message", [(1e150, "symplectic: Newton's method did not converge at t=0 (h=1)"),
                                          (1e154, "qd[1] is NaN at t=0")])
-def test_a_failed_step_leaves_the_last_communication_point(fmu, fmi_version, qd, message):
+def test_a_failed_step_leaves_the_last_communication_point(tmp_path, monkeypatch, fmi_version, qd, message):
     """Absurd speeds over one 1 s step: Newton's method fails (or overflows to NaN); the time,
-    q, qd and every other Real stay those before the step."""
-    inst = Instance(fmu("double_pendulum", fmi_version))
+    q, qd and every other Real stay those before the step. On the 3-stage build: the default
+    2-stage one converges even there (to 1e154 rad/s, where the state itself overflows), and the
+    failure path is the same code for either."""
+    from fmugen.fmu.build import find_compiler
+
+    monkeypatch.setenv("CC", " ".join([*find_compiler(), "-DFMUGEN_GL_STAGES=3"]))
+    path = fmugen.build_fmu(dynamics("double_pendulum"), tmp_path / "double_pendulum.fmu", fmi_version=fmi_version)
+    inst = Instance(path)
     if inst.version == 2:
         inst.fmu.setupExperiment(startTime=0.0)
     inst.set_reals({"solver.max_step": 1.0, "q[1]": 1.0, "qd[1]": qd})

@@ -22,7 +22,7 @@ Role = Literal["STATE", "INPUT", "TUNABLE", "FIXED", "OUTPUT", "DERIVATIVE"]
 INTEGRATORS = (
     ("dopri5", 1, "adaptive Dormand-Prince 5(4) with solver.rtol and solver.atol"),
     ("rk4", 2, "classic Runge-Kutta 4 with internal steps of at most solver.max_step"),
-    ("symplectic", 3, "3-stage Gauss-Legendre collocation on (q, p = M qd), order 6 (symplectic, bounded energy "
+    ("symplectic", 3, "2-stage Gauss-Legendre collocation on (q, p = M qd), order 4 (symplectic, bounded energy "
      "error) with fixed steps of at most solver.max_step, Newton's method with the exact Jacobian"),
 )
 #: Log categories of fmi2SetDebugLogging and <LogCategories> (name, kind, description). The

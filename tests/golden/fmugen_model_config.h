@@ -47,7 +47,7 @@
 static const fmugen_enum_item FMUGEN_INTEGRATORS[FMUGEN_N_INTEGRATORS] = {
     {"dopri5", 1, "adaptive Dormand-Prince 5(4) with solver.rtol and solver.atol"},
     {"rk4", 2, "classic Runge-Kutta 4 with internal steps of at most solver.max_step"},
-    {"symplectic", 3, "3-stage Gauss-Legendre collocation on (q, p = M qd), order 6 (symplectic, bounded energy error) with fixed steps of at most solver.max_step, Newton's method with the exact Jacobian"}
+    {"symplectic", 3, "2-stage Gauss-Legendre collocation on (q, p = M qd), order 4 (symplectic, bounded energy error) with fixed steps of at most solver.max_step, Newton's method with the exact Jacobian"}
 };
 
 /* log categories, as in <LogCategories>: bit 1 << FMUGEN_LOG_<kind> of a log mask */

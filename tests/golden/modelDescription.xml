@@ -103,7 +103,7 @@
       <Enumeration>
         <Item name="dopri5" value="1" description="adaptive Dormand-Prince 5(4) with solver.rtol and solver.atol"/>
         <Item name="rk4" value="2" description="classic Runge-Kutta 4 with internal steps of at most solver.max_step"/>
-        <Item name="symplectic" value="3" description="3-stage Gauss-Legendre collocation on (q, p = M qd), order 6 (symplectic, bounded energy error) with fixed steps of at most solver.max_step, Newton's method with the exact Jacobian"/>
+        <Item name="symplectic" value="3" description="2-stage Gauss-Legendre collocation on (q, p = M qd), order 4 (symplectic, bounded energy error) with fixed steps of at most solver.max_step, Newton's method with the exact Jacobian"/>
       </Enumeration>
     </SimpleType>
   </TypeDefinitions>
