@@ -1,5 +1,5 @@
-"""The standalone C library of a model: ``<name>_dynamics.h/.c``, one more ``.c`` per large
-function, and the linear-algebra header.
+"""The standalone C library of a model: ``<name>_dynamics.h/.c``, more ``.c`` files for each
+large function (it and its parts, :mod:`fmugen.codegen.split`), and the linear-algebra header.
 
 Input: :class:`~fmugen.derive.Dynamics` and a :class:`~fmugen.codegen.config.CConfig`. Output:
 :class:`CCode` (the text of the files, by :func:`generate`; strings only), and :func:`write_c`,
@@ -19,14 +19,10 @@ from .derivatives import derivative_functions
 from .functions import functions as c_functions
 from .kinematics import frame_table, kinematics_functions
 from .regressor import regressor_functions
+from .split import file_groups, split_function
 
 #: Support header copied from c_runtime/ next to the generated files (status codes, Cholesky).
 SUPPORT_HEADER = "fmugen_linalg.h"
-#: A function with more operations (adds + muls) than this gets a source file of its own,
-#: ``<name>_<function>.c``; the rest share ``<name>_dynamics.c``. gcc's time and memory grow
-#: faster than linearly with the size of one translation unit, and separate files compile in
-#: parallel. The arms (7 axes and fewer) stay one file; long chains and humanoids are split.
-SPLIT_OPS = 12000
 
 
 @dataclass(frozen=True)
@@ -96,22 +92,33 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
         functions=functions,
         guard=guard,
         support_header=SUPPORT_HEADER,
+        prototypes=[],
     )
-    own = [f for f in functions if _own_file(f)]
+    large = [f for f in functions if _large(f, config)]
     files = {
         f"{name}_dynamics.h": render("dynamics.h.j2", **context),
-        f"{name}_dynamics.c": render("dynamics.c.j2", **{**context, "functions": [f for f in functions if not _own_file(f)],
+        f"{name}_dynamics.c": render("dynamics.c.j2", **{**context, "functions": [f for f in functions if f not in large],
                                                           "main": True}),
     }
-    for f in own:
-        files[f"{name}_{f.name}.c"] = render("dynamics.c.j2", **{**context, "functions": [f], "main": False})
+    for f in large:
+        split = split_function(f, name, config.part_ops)
+        if split is None:  # no straight-line runs to cut: the function whole, in a file of its own
+            files[f"{name}_{f.name}.c"] = render("dynamics.c.j2", **{**context, "functions": [f], "main": False})
+            continue
+        files[f"{name}_{f.name}.c"] = render("dynamics.c.j2", **{
+            **context, "functions": [split.function], "main": False,
+            "prototypes": [part.prototype for part in split.parts]})
+        for k, group in enumerate(file_groups(split.parts, config.split_ops), start=1):
+            files[f"{name}_{f.name}_{k}.c"] = render("dynamics_parts.c.j2", **{**context, "parts": group,
+                                                                             "function": f.name})
     return CCode(name, files, config.precision, operations)
 
 
-def _own_file(function) -> bool:
-    """Whether a generated function goes into a source file of its own (see :data:`SPLIT_OPS`)."""
+def _large(function, config: CConfig) -> bool:
+    """Whether a generated function is split into parts and files of its own
+    (:attr:`CConfig.split_ops <fmugen.codegen.config.CConfig.split_ops>`)."""
     ops = function.ops.get("adds", 0) + function.ops.get("muls", 0)
-    return ops > SPLIT_OPS
+    return ops > config.split_ops
 
 
 def sources(code: CCode) -> list[str]:
@@ -129,8 +136,9 @@ def c_files(dyn: Dynamics, config: CConfig = CConfig()) -> tuple[CCode, dict[str
 
 
 def write_c(dyn: Dynamics, directory: str | Path, precision: Precision = "double") -> list[Path]:
-    """Write the standalone C library: ``<name>_dynamics.h/.c``, a ``<name>_<function>.c`` for
-    each large function (compile them all together) and ``fmugen_linalg.h``.
+    """Write the standalone C library: ``<name>_dynamics.h/.c``, ``<name>_<function>.c`` and
+    ``<name>_<function>_<k>.c`` for each large function (compile them all together) and
+    ``fmugen_linalg.h``.
 
     Everything is generated before the first file is written. A fixed-parameter derivation
     gives functions that ignore ``p``, which may then be NULL. ``precision`` is the C type of

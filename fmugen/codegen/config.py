@@ -38,16 +38,29 @@ class CConfig:
     lagrangian_derivatives
         Also emit ``<name>_lagrangian_derivatives`` (second derivatives for the FMU's symplectic
         integrator; off by default: for a 7-axis arm it is large, and embedded targets do not need it).
+    split_ops
+        A function with more operations (adds + muls) than this is split into parts of about
+        ``part_ops`` operations each (:mod:`fmugen.codegen.split`), in source files of their own
+        of about ``split_ops`` operations each, so that the compiler never sees one huge function
+        (its register allocation grows faster than linearly) and compiles them in parallel. The
+        arms (7 axes and fewer) keep every dynamics function whole; long chains, humanoids and
+        the derivative functions are split.
+    part_ops
+        The operations of one part of a split function.
     """
 
     precision: Precision = "double"
     derivatives: bool = True
     regressor: bool = True
     lagrangian_derivatives: bool = False
+    split_ops: int = 12000
+    part_ops: int = 2000
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:
             raise FmugenError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
+        if self.split_ops < 1 or self.part_ops < 1:
+            raise FmugenError(f"split_ops and part_ops must be positive, got {self.split_ops} and {self.part_ops}")
 
     @property
     def real(self) -> str:
