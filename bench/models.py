@@ -1,11 +1,12 @@
 """The benchmark models: bundled TOML models, URDF robots, and spatial N-link chains.
 
-Input: a model name (``double_pendulum``, ``puma560``, ``ur5``, ``panda``, ``chain<N>``).
+Input: a model name (``double_pendulum``, ``puma560``, ``ur5``, ``panda``, ``chain<N>``, ``g1``).
 Output: a :class:`fmugen.Model`. UR5 and Panda come from ``tests/data/*.urdf`` through the URDF
 reader (Panda with the fingers locked at 0); ``ur5_standin`` and ``panda_standin`` (also used
 when a checkout has no URDF reader) are built here with the same joint placements (URDF
 convention: fixed origin, then the motion) and nominal inertias, every inertial parameter
-declared.
+declared. ``g1`` is the Unitree G1 humanoid with hands of example-robot-data
+(``g1_29dof_with_hand_rev_1_0.urdf``, 43 revolute joints; its floating base is read as fixed).
 """
 from __future__ import annotations
 
@@ -99,7 +100,20 @@ def load(name: str) -> Model:
             except fmugen.ModelError:
                 pass
         return _serial(name, PANDA, True) if name.startswith("panda") else _serial(name, UR5, False)
+    if name == "g1":
+        return fmugen.load_model(example_robot_data() / "g1_description" / "urdf" / "g1_29dof_with_hand_rev_1_0.urdf")
     return fmugen.load_model(ROOT / "models" / f"{name}.toml")
+
+
+def example_robot_data() -> Path:
+    """The robots folder of the installed example-robot-data package (cmeel layout)."""
+    import sysconfig
+
+    for key in ("purelib", "platlib"):
+        folder = Path(sysconfig.get_paths()[key]) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
+        if folder.is_dir():
+            return folder
+    raise SystemExit("example-robot-data is not installed (pip install '.[bench]')")
 
 
 def source(model: Model) -> str:

@@ -1,6 +1,7 @@
 """Growth of derive time and operation counts with the size of a spatial N-link chain.
 
-Usage: ``python bench/scaling.py [--ns 2,4,...,30] [--runs 1]``. The chain (bench/chain.py) has
+Usage: ``python bench/scaling.py [--ns 2,4,...,30] [--runs 1] [--code fmu|dynamics]``, or
+``--one N`` / ``--one g1`` (the G1 humanoid with hands, 43 joints) for one JSON line. The chain (bench/chain.py) has
 revolute joints with alternating twists (non-parallel axes) and full inertias, every inertial
 parameter symbolic. For each N: CPU seconds of load, derive, emit and compile as ``fmugen build``
 does them, peak RSS of Python and of the compiler (median of ``--runs``, fresh process each),
@@ -30,35 +31,53 @@ FUNCTIONS = (("M", "mass_matrix"), ("S", "coriolis_matrix"), ("g", "gravity"), (
              ("FD", "forward_dynamics"))
 
 
-def measure(n: int) -> dict:
-    """One run for an n-link chain, as ``fmugen build`` does it: CPU seconds of load, derive,
-    emit (the FMU's C, without the derivative functions), package (``fmu_contents`` less its
-    compiler processes: emit again, the XML, the files) and compile (the compiler processes, in
-    parallel), peak RSS of this process and of the largest compiler process, op counts."""
+def measure(name: str, code: str = "fmu") -> dict:
+    """One run for a model (``chain<N>`` or ``g1``) as ``fmugen build`` does it: CPU seconds of
+    load, derive, emit (the FMU's C, once), package (``fmu_contents`` on that C less its compiler
+    processes: the XML, the files) and compile (the compiler processes, in parallel), peak RSS of
+    this process and of the largest compiler process, op counts.
+
+    ``code="dynamics"`` measures the dynamics functions only (no derivative functions: the FMU
+    before issue 10), compiled as a library instead of an FMU, to compare with earlier figures.
+    """
     import resource
+    import tempfile
 
     import fmugen
-    from fmugen.codegen import CConfig, generate
-    from fmugen.fmu.package import fmu_contents
+    from fmugen.codegen import CConfig, c_files
+    from fmugen.codegen.c import sources
+    from fmugen.files import write_files
+    from fmugen.fmu.build import compile_shared
+    from fmugen.fmu.package import FMU_CODE, fmu_contents
 
     def children() -> float:
         r = resource.getrusage(resource.RUSAGE_CHILDREN)
         return r.ru_utime + r.ru_stime
 
     t0 = time.process_time()
-    model = models.load(f"chain{n}")
+    model = models.load(name)
     t1 = time.process_time()
     dyn = fmugen.derive(model)
     t2 = time.process_time()
-    code = generate(dyn, CConfig(derivatives=False))
+    generated, files = c_files(dyn, FMU_CODE if code == "fmu" else CConfig(derivatives=False, regressor=False))
     t3 = time.process_time()
     c0, w0 = children(), time.perf_counter()
-    fmu_contents(dyn)
+    if code == "fmu":
+        fmu_contents(dyn, dyn_files=files)
+    else:
+        with tempfile.TemporaryDirectory() as tmp:
+            write_files(files, tmp)
+            compile_shared([Path(tmp) / f for f in sources(generated)], Path(tmp) / "lib.so", [Path(tmp)])
     t4, c1, w1 = time.process_time(), children(), time.perf_counter()
-    ops = {k: code.operations[fn]["adds"] + code.operations[fn]["muls"] for k, fn in FUNCTIONS}
+    ops = {k: generated.operations[fn]["adds"] + generated.operations[fn]["muls"] for k, fn in FUNCTIONS}
+    total_ops = sum(o["adds"] + o["muls"] for o in generated.operations.values())
+    largest = max(generated.operations, key=lambda f: generated.operations[f]["adds"] + generated.operations[f]["muls"])
     return {"load": t1 - t0, "derive": t2 - t1, "emit": t3 - t2, "package": t4 - t3, "compile": c1 - c0,
             "compile_wall": w1 - w0, "rss": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-            "cc_rss": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, "ops": ops}
+            "cc_rss": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, "ops": ops,
+            "total_ops": total_ops, "largest": [largest, generated.operations[largest]["adds"]
+                                                + generated.operations[largest]["muls"]],
+            "c_files": sum(1 for f in files if f.endswith(".c")), "dof": dyn.dof}
 
 
 def exponent(ns, ys) -> float:
@@ -70,16 +89,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ns", default="2,4,6,8,10,12,15,20,25,30", help="comma-separated chain lengths")
     parser.add_argument("--runs", type=int, default=1)
-    parser.add_argument("--one", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--code", choices=("fmu", "dynamics"), default="fmu",
+                        help="the FMU's C (default) or the dynamics functions only (no derivatives)")
+    parser.add_argument("--one", help="one model: N (the N-link chain) or g1; prints JSON")
     args = parser.parse_args(argv)
     if args.one:
-        print(json.dumps(measure(args.one)))
+        print(json.dumps(measure(f"chain{args.one}" if args.one.isdigit() else args.one, args.code)))
         return 0
     ns = [int(x) for x in args.ns.split(",")]
     keys = ("load", "derive", "emit", "package", "compile", "compile_wall", "rss", "cc_rss")
     data = {}
     for n in ns:
-        runs = [json.loads(subprocess.run([sys.executable, __file__, "--one", str(n)], check=True,
+        runs = [json.loads(subprocess.run([sys.executable, __file__, "--one", str(n), "--code", args.code], check=True,
                                           capture_output=True, text=True).stdout) for _ in range(args.runs)]
         data[n] = {k: statistics.median(r[k] for r in runs) for k in keys}
         data[n]["ops"] = runs[0]["ops"]

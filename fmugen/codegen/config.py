@@ -54,7 +54,7 @@ class CConfig:
     regressor: bool = True
     lagrangian_derivatives: bool = False
     split_ops: int = 12000
-    part_ops: int = 2000
+    part_ops: int = 1000
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:

@@ -41,11 +41,13 @@ def runtime_files(fmi_version: int) -> dict[str, str]:
 
 
 def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
-                 fmi_version: int = 2) -> dict[str, bytes]:
+                 fmi_version: int = 2, dyn_files: dict[str, str] | None = None) -> dict[str, bytes]:
     """Every member of the FMU archive, with a binary for each of ``platforms``.
 
     The instantiation token is a UUID made from a SHA-256 of all generated text, so the same
-    model always gives the same token and any change of the model gives another.
+    model always gives the same token and any change of the model gives another. ``dyn_files``
+    is the model's generated C if it has been made already (``c_files(dyn, FMU_CODE)[1]``), so
+    that a caller who times or inspects it does not generate it twice.
     """
     if fmi_version not in FMI_VERSIONS:
         raise BuildError(f"unknown FMI version {fmi_version!r} (expected 2 or 3)")
@@ -55,7 +57,8 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
     folders = [t.folder(fmi_version) for t in targets]  # an FMI 2 name must exist
     compilers = [compiler_for(t) for t in targets]  # fail before any work if one is missing
     table = variable_table(dyn)
-    _, dyn_files = c_files(dyn, FMU_CODE)
+    if dyn_files is None:
+        _, dyn_files = c_files(dyn, FMU_CODE)
     sources = {**runtime_files(fmi_version), **dyn_files}
     source_list = sorted(k for k in {**sources, CONFIG_HEADER: ""} if k.endswith(".c"))
     draft = model_description(dyn, table, "", source_list, fmi_version) + config_header(dyn, table, "")
