@@ -6,6 +6,8 @@ expressions and ``const <real>`` declarations in that precision.
 """
 from __future__ import annotations
 
+import weakref
+
 import sympy as sp
 from sympy.codegen.ast import float32, real
 from sympy.printing.c import C99CodePrinter
@@ -13,6 +15,11 @@ from sympy.printing.c import C99CodePrinter
 from ..derive.tape import TapeSymbol
 from ..errors import DerivationError
 from .config import CConfig
+
+
+#: Each tape's printed entries, per (config, argument slots): every function, and every
+#: generate() call on the same derivation, prints a shared entry once.
+_PRINTED: "weakref.WeakKeyDictionary[object, dict[tuple, dict[int, str]]]" = weakref.WeakKeyDictionary()
 
 
 class CPrinter(C99CodePrinter):
@@ -35,14 +42,21 @@ class CPrinter(C99CodePrinter):
         super().__init__(settings)
         self.config = config
         self._slots = slots
+        self._key = (config, tuple(sorted((str(k), v) for k, v in slots.items())))
+        self._tape: object = None
         self._lines: dict[int, str] = {}
 
     def entry(self, tape, i: int) -> str:
-        """The C declaration of tape entry ``i`` (printed once, reused by every function)."""
-        if i not in self._lines:
+        """The C declaration of tape entry ``i`` (printed once per tape and argument slots,
+        reused by every function and printer)."""
+        if tape is not self._tape:
+            self._tape = tape
+            self._lines = _PRINTED.setdefault(tape, {}).setdefault(self._key, {})
+        line = self._lines.get(i)
+        if line is None:
             sym, rhs = tape.entries[i]
-            self._lines[i] = f"const {self.config.real} {sym} = {self.doprint(rhs)};"
-        return self._lines[i]
+            line = self._lines[i] = f"const {self.config.real} {sym} = {self.doprint(rhs)};"
+        return line
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:
         if isinstance(expr, TapeSymbol):

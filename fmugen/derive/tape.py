@@ -73,6 +73,7 @@ class Tape:
         self._varying_inputs = frozenset(varying)
         self._varying: set[TapeSymbol] = set()
         self._expanded: dict[TapeSymbol, sp.Expr] = {}
+        self._counts: dict[int, dict[str, int]] = {}  # entry position -> count_operations of it
 
     def __len__(self) -> int:
         return len(self.entries)
@@ -132,9 +133,17 @@ class Tape:
         fixed-parameter build folds into constants).
         """
         order = self.closure(exprs)
-        ops = count_operations([self.entries[i][1] for i in order] + list(exprs))
-        fixed = count_operations([self.entries[i][1] for i in order if self.entries[i][0] not in self._varying])
-        ops["parameter_ops"] = fixed["adds"] + fixed["muls"]
+        ops = count_operations(exprs)
+        fixed = 0
+        for i in order:  # each entry counted once per tape, however many functions need it
+            counts = self._counts.get(i)
+            if counts is None:
+                counts = self._counts[i] = count_operations([self.entries[i][1]])
+            for key in ("adds", "muls", "funcs"):
+                ops[key] += counts[key]
+            if self.entries[i][0] not in self._varying:
+                fixed += counts["adds"] + counts["muls"]
+        ops["parameter_ops"] = fixed
         return ops
 
     def expand(self, expr: sp.Expr) -> sp.Expr:
