@@ -23,6 +23,9 @@ from .split import file_groups, split_function
 
 #: Support header copied from c_runtime/ next to the generated files (status codes, Cholesky).
 SUPPORT_HEADER = "fmugen_linalg.h"
+#: The parts of a split function go into files of about this many operations each: few enough
+#: compiler processes (each costs its start-up and the headers), enough to compile in parallel.
+FILE_OPS = 12000
 
 
 @dataclass(frozen=True)
@@ -108,7 +111,7 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
         files[f"{name}_{f.name}.c"] = render("dynamics.c.j2", **{
             **context, "functions": [split.function], "main": False,
             "prototypes": [part.prototype for part in split.parts]})
-        for k, group in enumerate(file_groups(split.parts, config.split_ops), start=1):
+        for k, group in enumerate(file_groups(split.parts, FILE_OPS), start=1):
             files[f"{name}_{f.name}_{k}.c"] = render("dynamics_parts.c.j2", **{**context, "parts": group,
                                                                              "function": f.name})
     return CCode(name, files, config.precision, operations)

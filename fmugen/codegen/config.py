@@ -41,10 +41,12 @@ class CConfig:
     split_ops
         A function with more operations (adds + muls) than this is split into parts of about
         ``part_ops`` operations each (:mod:`fmugen.codegen.split`), in source files of their own
-        of about ``split_ops`` operations each, so that the compiler never sees one huge function
-        (its register allocation grows faster than linearly) and compiles them in parallel. The
-        arms (7 axes and fewer) keep every dynamics function whole; long chains, humanoids and
-        the derivative functions are split.
+        (:data:`fmugen.codegen.c.FILE_OPS` operations each), so that the compiler never sees one
+        huge function (its register allocation grows faster than linearly) and compiles them in
+        parallel. The arms (7 axes and fewer) keep every dynamics function whole (the Panda's
+        largest, S, has 2,143 operations), their derivative functions are split; so are long
+        chains and humanoids. Splitting costs no run time: measured the same or up to 5 % faster
+        (S of a 20-link chain, the Panda's derivative functions).
     part_ops
         The operations of one part of a split function.
     """
@@ -53,7 +55,7 @@ class CConfig:
     derivatives: bool = True
     regressor: bool = True
     lagrangian_derivatives: bool = False
-    split_ops: int = 12000
+    split_ops: int = 4000
     part_ops: int = 1000
 
     def __post_init__(self) -> None:
