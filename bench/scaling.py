@@ -124,10 +124,12 @@ def main(argv: list[str] | None = None) -> int:
                f"(target ≤ 1024 MiB: {'met' if max(last['rss'], last['cc_rss']) <= 1024 else '**missed**'}).")
     body = "\n\n".join([
         "## Scaling with the chain length (bench/scaling.py)",
-        f"Machine: {results.machine()}. Spatial N-link chain, symbolic inertial parameters, built as "
-        "`fmugen build` does it (the FMU: no derivative functions). CPU seconds (median of "
-        f"{args.runs} run(s), fresh process each): load (TOML reader), derive, emit (the C text), package "
-        "(`fmu_contents` less the compiler: emit again, XML, files), compile (gcc -O2 processes, the C "
+        f"Machine: {results.machine()}. Spatial N-link chain, symbolic inertial parameters, "
+        + ("built as `fmugen build` does it (the FMU's C: dynamics and derivative functions)" if args.code == "fmu"
+           else "the dynamics functions alone (no derivative functions), compiled as a library")
+        + f". CPU seconds (median of {args.runs} run(s), fresh process each): load (TOML reader), derive, "
+        "emit (the C text, once), package (`fmu_contents` on it less the compiler: XML, files), compile "
+        "(gcc -O2 processes, the C "
         "files compiled in parallel), total = load + derive + package + compile; compile wall seconds on "
         "this shared, loaded machine; peak RSS in MiB of the largest compiler process and of Python; ops = "
         "additions + multiplications of the generated function. The last row: exponent k of a N^k fitted "

@@ -259,7 +259,11 @@ def test_cli_builds_an_fmu_and_a_c_library(tmp_path, capsys):
     assert validate_fmu(str(out)) == []
     assert main(["c", str(MODELS / "puma560.toml"), "-o", str(tmp_path / "puma_c")]) == 0
     names = sorted(p.name for p in (tmp_path / "puma_c").iterdir())
-    assert names == ["fmugen_linalg.h", "puma560_dynamics.c", "puma560_dynamics.h"]
+    # the arm's dynamics functions are in puma560_dynamics.c; its two derivative functions of
+    # more than 4,000 operations each come split, in a file of their own and a file of parts
+    split = [f"puma560_{fn}{k}.c" for fn in ("forward_dynamics_derivatives", "inverse_dynamics_derivatives")
+             for k in ("", "_1")]
+    assert names == ["fmugen_linalg.h", "puma560_dynamics.c", "puma560_dynamics.h", *split]
     assert main(["build", str(MODELS / "pendulum.toml"), "-o", str(tmp_path / "nodir" / "p.fmu")]) == 1
     assert "does not exist" in capsys.readouterr().err
 
