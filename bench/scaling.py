@@ -104,7 +104,7 @@ def main(argv: list[str] | None = None) -> int:
                                           capture_output=True, text=True).stdout) for _ in range(args.runs)]
         data[n] = {k: statistics.median(r[k] for r in runs) for k in keys}
         data[n]["ops"] = runs[0]["ops"]
-        data[n]["total"] = sum(data[n][k] for k in ("load", "derive", "package", "compile"))
+        data[n]["total"] = sum(data[n][k] for k in ("load", "derive", "emit", "package", "compile"))
         print(n, data[n], flush=True)
     rows = [[n, *(f"{data[n][k]:.2f}" for k in ("load", "derive", "emit", "package", "compile", "total")),
              f"{data[n]['compile_wall']:.1f}", f"{data[n]['cc_rss']:.0f}", f"{data[n]['rss']:.0f}",
@@ -130,7 +130,7 @@ def main(argv: list[str] | None = None) -> int:
         + f". CPU seconds (median of {args.runs} run(s), fresh process each): load (TOML reader), derive, "
         "emit (the C text, once), package (`fmu_contents` on it less the compiler: XML, files), compile "
         "(gcc -O2 processes, the C "
-        "files compiled in parallel), total = load + derive + package + compile; compile wall seconds on "
+        "files compiled in parallel), total = load + derive + emit + package + compile; compile wall seconds on "
         "this shared, loaded machine; peak RSS in MiB of the largest compiler process and of Python; ops = "
         "additions + multiplications of the generated function. The last row: exponent k of a N^k fitted "
         "in log-log over N ≥ 4.",

@@ -114,7 +114,6 @@ def split_function(fn: Function, prefix: str, part_ops: int) -> Split | None:
     arrays = {**params, **local_arrays}
     # items: (kind, line, the tape name it defines or None); kind "run" (into a part) or "stay"
     defined: dict[str, str] = {}  # tape name -> its C type
-    runs: list[list[int]] = []  # runs of consecutive splittable line numbers
     items: list[tuple[str, str, str | None]] = []
     stay_depth: dict[int, int] = {}  # item number of a line that stays -> its brace depth
     depth = 0
