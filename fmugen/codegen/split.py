@@ -11,8 +11,8 @@ grows faster than linearly in time and memory (a 30-link chain's 36,051-op Chris
 took 34 s and 853 MiB of cc1 at -O2, any -O level). Parts of a few thousand operations compile
 in roughly linear total time, and in parallel.
 
-How: the body's tape declarations (``const <real> x12 = ...;``) and array stores
-(``S[4] = x12;``) are cut, in order, into parts of at most ``part_ops`` operations; any other
+How: the body's tape declarations (``const <real> x12 = ...;``), array stores (``S[4] = x12;``)
+and bare blocks (``{ ... }``, a scope of their own, moved whole) are cut, in order, into parts of at most ``part_ops`` operations; any other
 line (control flow, solver calls, comments are dropped) stays in the function between the calls.
 A value defined in one part and used in a later one goes through ``scratch``, an array on the
 calling function's stack (no static storage, so instances stay reentrant; no allocation), its
@@ -117,9 +117,21 @@ def split_function(fn: Function, prefix: str, part_ops: int) -> Split | None:
     items: list[tuple[str, str, str | None]] = []
     stay_depth: dict[int, int] = {}  # item number of a line that stays -> its brace depth
     depth = 0
+    block: list[str] = []  # the lines of a bare block { ... } being collected (a scope only)
     for line in fn.body:
         text = line.strip()
+        if block:
+            block.append(line)
+            if line == "}":  # a bare block moves into a part whole, its locals with it
+                if any("return" in b for b in block):
+                    return None  # control flow out of the block stays in the function: leave it whole
+                items.append(("run", "\n".join(block), None))
+                block = []
+            continue
         if text.startswith("/*") and text.endswith("*/"):
+            continue
+        if depth == 0 and line == "{":
+            block = [line]
             continue
         decl = _DECL.match(line) if depth == 0 else None
         store = _STORE.match(line) if depth == 0 and not decl else None
@@ -202,7 +214,7 @@ def split_function(fn: Function, prefix: str, part_ops: int) -> Split | None:
         lines = [f"const {defined[s]} {s} = {SCRATCH}[{slot[s]}];" for s in uses[u] if def_unit[s] != u]
         for k in members:
             _, line, name = items[k]
-            lines.append(line)
+            lines += line.split("\n")
             if name in slot:
                 lines.append(f"{SCRATCH}[{slot[name]}] = {name};")
         text = "\n".join(lines)
