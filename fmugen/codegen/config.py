@@ -17,6 +17,9 @@ from ..errors import FmugenError
 
 Precision = Literal["double", "float"]
 PRECISIONS: tuple[Precision, ...] = ("double", "float")
+#: How forward dynamics solves for qdd: see :attr:`CConfig.forward_dynamics`.
+ForwardDynamics = Literal["auto", "articulated", "cholesky"]
+FORWARD_DYNAMICS: tuple[ForwardDynamics, ...] = ("auto", "articulated", "cholesky")
 
 
 @dataclass(frozen=True)
@@ -38,16 +41,25 @@ class CConfig:
     lagrangian_derivatives
         Also emit ``<name>_lagrangian_derivatives`` (second derivatives for the FMU's symplectic
         integrator; off by default: for a 7-axis arm it is large, and embedded targets do not need it).
+    forward_dynamics
+        How ``<name>_forward_dynamics`` solves for qdd: ``"articulated"``, the articulated-body
+        recursion on the tape (O(n), no mass matrix; a kinematic tree without mimic joints);
+        ``"cholesky"``, M and the right-hand side, then a Cholesky solve; ``"auto"`` (default),
+        the articulated-body recursion wherever the model has it.
     """
 
     precision: Precision = "double"
     derivatives: bool = True
     regressor: bool = True
     lagrangian_derivatives: bool = False
+    forward_dynamics: ForwardDynamics = "auto"
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:
             raise FmugenError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
+        if self.forward_dynamics not in FORWARD_DYNAMICS:
+            raise FmugenError(f"forward_dynamics must be one of {', '.join(FORWARD_DYNAMICS)}, "
+                              f"got {self.forward_dynamics!r}")
 
     @property
     def real(self) -> str:

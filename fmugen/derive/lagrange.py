@@ -253,8 +253,8 @@ def derive(model: Model, fixed_parameters: bool = False) -> Dynamics:
     if model.lagrangian is not None:
         program, Q = _lagrangian_program(model, q, qd, values)
     else:
-        program = tree_program(model, q, qd, values)
         Q = _friction(model, qd, values)
+        program = tree_program(model, q, qd, values, Q)
     allowed = set(q) | set(qd) | set(program.qdd) | ({p.symbol for p in model.parameters} if not values else set())
     checks = [("M", "M"), ("g", "g"), ("T", "T"), ("U", "U"), ("tau", "inverse dynamics"), ("Q_ext", "J^T F")]
     for name, label in checks:

@@ -41,6 +41,7 @@ import sympy as sp
 
 from ..errors import DerivationError
 from ..model import Frame, Model, acceleration_symbols
+from .articulated import articulated_body, force_input_symbols, representable
 from .joints import joint_tree, snapped
 from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot
 from .tape import KinematicFrame, Program, Tape
@@ -64,7 +65,7 @@ class _Tree:
     def __init__(self, model: Model, q, qd, qdd, values: dict | None, force_symbols: list) -> None:
         self.model, self.values = model, values
         self.joints = joint_tree(model, values)
-        self.t = t = Tape([*q, *qd, *qdd, *force_symbols])
+        self.t = t = Tape([*q, *qd, *qdd, *force_symbols, *force_input_symbols(len(q))])
         self.gravity = [self.sub(v) for v in model.gravity]
         self.maps = [JointMap(t, j, q[j.coordinate]) for j in self.joints]
         self.xd = [t(j.multiplier * qd[j.coordinate]) for j in self.joints]
@@ -251,7 +252,7 @@ class _Tree:
         return out
 
 
-def tree_program(model: Model, q, qd, values: dict | None = None) -> Program:
+def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.Matrix | None = None) -> Program:
     """Record every result of a kinematic-tree model on one tape.
 
     Parameters
@@ -262,6 +263,10 @@ def tree_program(model: Model, q, qd, values: dict | None = None) -> Program:
         The coordinate and velocity symbols.
     values
         Numbers for the parameter symbols (fixed-parameter mode), or ``None``.
+    friction
+        The friction's generalized force ``Q(q, qd)`` (n x 1), for forward dynamics by the
+        articulated-body algorithm (outputs ``qdd`` and ``pivots``, recorded last, when no
+        coordinate drives several joints); ``None``: zero.
     """
     n = len(q)
     qdd = acceleration_symbols(n)
@@ -305,6 +310,14 @@ def tree_program(model: Model, q, qd, values: dict | None = None) -> Program:
             T = T + rotor * qd[c] ** 2 / 2
     outputs = {"M": M.applyfunc(t), "S": S.applyfunc(t), "T": sp.Matrix([t(T)]), "U": sp.Matrix([U]),
                **{k: v.applyfunc(t) for k, v in vecs.items()}}
+    if representable(joints):  # recorded after everything else, whose entries keep their numbers
+        armature = [t(tree.sub(d.gear_ratio) ** 2 * tree.sub(d.motor_inertia)) for d in model.drives]
+        armature += [sp.S.Zero] * (n - len(armature))
+        Q = friction if friction is not None else sp.zeros(n, 1)
+        tau = [sp.Add(u, Q[k], outputs["Q_ext"][k]) for k, u in enumerate(force_input_symbols(n))]
+        aba = articulated_body(tree, tau, armature)
+        outputs["qdd"] = aba.qdd
+        outputs["pivots"] = sp.Matrix(aba.pivots)
     return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(tree, n))
 
 
