@@ -16,6 +16,7 @@ from sympy import Symbol as sp_symbol
 from sympy import sympify as sp_sympify
 
 from .codegen import CConfig, Precision, c_files
+from .codegen.config import ForwardDynamics
 from .codegen.c import sources
 from .derive import Dynamics
 from .errors import FmugenError
@@ -254,7 +255,8 @@ class Library:
         return float(T), float(U)
 
 
-def compile_library(dyn: Dynamics, directory: str | Path, precision: Precision = "double") -> Library:
+def compile_library(dyn: Dynamics, directory: str | Path, precision: Precision = "double",
+                    forward_dynamics: ForwardDynamics = "auto") -> Library:
     """Generate a derived model's C code into ``directory``, compile it and load it.
 
     Parameters
@@ -265,13 +267,16 @@ def compile_library(dyn: Dynamics, directory: str | Path, precision: Precision =
         Where the C files and the shared library go (created if missing).
     precision
         The C type of the generated code: ``double`` or ``float``.
+    forward_dynamics
+        ``"auto"``, ``"articulated"`` or ``"cholesky"``: how forward dynamics solves for qdd
+        (:attr:`fmugen.codegen.CConfig.forward_dynamics`).
 
     Returns
     -------
     Library
         The loaded library.
     """
-    code, files = c_files(dyn, CConfig(precision, lagrangian_derivatives=True))
+    code, files = c_files(dyn, CConfig(precision, lagrangian_derivatives=True, forward_dynamics=forward_dynamics))
     directory = Path(directory)
     write_files(files, directory)
     digest = hashlib.sha256("".join(files[k] for k in sorted(files)).encode()).hexdigest()[:12]

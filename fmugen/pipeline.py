@@ -114,12 +114,14 @@ def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[s
 
 def compile_library(model_or_dynamics: ModelLike, directory: str | Path,
                     fixed_parameters: bool | None = None, precision: Precision = "double",
-                    check: bool = True):
+                    check: bool = True, forward_dynamics: str = "auto"):
     """Generate the C code of a model, compile it and load it as a :class:`~fmugen.library.Library`.
 
     ``directory`` receives the C files and the shared library; ``fixed_parameters`` and
-    ``check`` as in :func:`build_fmu`, ``precision`` as in :func:`write_c`.
+    ``check`` as in :func:`build_fmu`, ``precision`` as in :func:`write_c`; ``forward_dynamics``
+    (``"auto"``, ``"articulated"``, ``"cholesky"``) as :attr:`fmugen.codegen.CConfig.forward_dynamics`.
     """
     from .library import compile_library as _compile
 
-    return _compile(checked(as_dynamics(model_or_dynamics, fixed_parameters), check), directory, precision)
+    return _compile(checked(as_dynamics(model_or_dynamics, fixed_parameters), check), directory, precision,
+                    forward_dynamics)
