@@ -123,12 +123,19 @@ class Articulated:
 
 def _rotate_z_block(t: Tape, b: Block, c, s, ss, sc, symmetric: bool) -> Block:
     """``Rz b Rz^T``: with ``d = b00 - b11``, ``e = b01 + b10``, ``k = ss d + sc e`` and
-    ``m = sc d - ss e`` the 2 x 2 part is ``(b00 - k, b01 + m; b10 + m, b11 + k)``."""
+    ``m = sc d - ss e`` the 2 x 2 part is ``(b00 - k, b01 + m; b10 + m, b11 + k)`` (symmetric:
+    ``k = ss d + s2 b01`` and ``b01 + m = sc d + c2 b01``, as in :func:`fmugen.derive.spatial.rotate_about_z`)."""
     d = t(b[0][0] - b[1][1])
-    e = t(b[0][1] + b[1][0])
-    k, m = t(ss * d + sc * e), t(sc * d - ss * e)
-    out = [[t(b[0][0] - k), t(b[0][1] + m), t(c * b[0][2] - s * b[1][2])],
-           [t(b[1][0] + m), t(b[1][1] + k), t(s * b[0][2] + c * b[1][2])],
+    if symmetric:
+        s2, c2 = snap(t(2 * sc), PRODUCT_ROUND_OFF), snap(t(1 - 2 * ss), PRODUCT_ROUND_OFF)
+        k = t(ss * d + s2 * b[0][1])
+        off = off_t = t(sc * d + c2 * b[0][1])
+    else:
+        e = t(b[0][1] + b[1][0])
+        k, m = t(ss * d + sc * e), t(sc * d - ss * e)
+        off, off_t = t(b[0][1] + m), t(b[1][0] + m)
+    out = [[t(b[0][0] - k), off, t(c * b[0][2] - s * b[1][2])],
+           [off_t, t(b[1][1] + k), t(s * b[0][2] + c * b[1][2])],
            [t(c * b[2][0] - s * b[2][1]), t(s * b[2][0] + c * b[2][1]), b[2][2]]]
     if symmetric:
         out[1][0], out[2][0], out[2][1] = out[0][1], out[0][2], out[1][2]
@@ -227,9 +234,10 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
         if j.parent < 0:
             continue
         flat = [*U[i][0], *U[i][1]]
-        UD = [t(x * Dinv[i]) for x in flat]
         axis = [r for r in range(6) if [*S[i][0], *S[i][1]][r] != 0]
         free = armature[k] == 0 and len(axis) == 1  # then I^a S = 0: the axis row and column vanish
+        # without a rotor, U_axis / D = 1 / n exactly (D = n U_axis)
+        UD = [1 / j.multiplier if free and r in axis else t(x * Dinv[i]) for r, x in enumerate(flat)]
         Ia = Articulated.from_entries(
             lambda r, s: sp.S.Zero if free and (r in axis or s in axis) else t(X.entry(r, s) - flat[r] * UD[s]))
         b = Ia.times(t, c[i])

@@ -67,7 +67,7 @@ int pr_robot_friction(const pr_robot_real *p, const pr_robot_real *q, const pr_r
 /* inverse dynamics tau = M qdd + c + g + f (12 adds, 24 muls, 2 function calls) */
 int pr_robot_inverse_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *tau);
 
-/* forward dynamics qdd = M^-1 (u - c - g - f), by Cholesky of M (10 adds, 20 muls, 2 function calls) */
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (15 adds, 29 muls, 2 function calls) */
 int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
 
 /* kinetic energy T (links and rotors) and potential energy U (6 adds, 19 muls, 2 function calls) */
