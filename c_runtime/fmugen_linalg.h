@@ -1,6 +1,6 @@
 /* fmugen_linalg.h - status codes shared by the generated dynamics code and the
- * hand-written runtime, plus a small dense solver for the symmetric positive
- * definite mass matrix: in-place Cholesky-Banachiewicz factorisation followed by
+ * hand-written runtime, sin and cos in double for the generated code, plus a small dense
+ * solver for the symmetric positive definite mass matrix: in-place Cholesky-Banachiewicz factorisation followed by
  * forward and back substitution, in double (fmugen_cholesky_solve: factor, then substitute,
  * also separately for several right-hand sides) and in float (the same names with an f, for
  * single-precision FPUs: no double arithmetic at all).
@@ -17,6 +17,54 @@
 #define FMUGEN_ERR_NULL (-1)    /* a NULL pointer argument */
 #define FMUGEN_ERR_NOT_PD (-2)  /* mass matrix not positive definite */
 #define FMUGEN_ERR_ARG (-3)     /* invalid size or index argument (n <= 0, an unknown frame) */
+
+/* sin and cos in double without a call: x = k pi/2 + r, r in [-pi/4, pi/4], by Cody-Waite
+ * reduction with fdlibm's 33-bit parts of pi/2 (exact products for |k| < 2^20), then fdlibm's
+ * kernels (__kernel_sin, __kernel_cos: degree 13 and 14) and the quadrant k mod 4 picked without
+ * a branch. At most 2.4 ulp from the exact value for |x| <= FMUGEN_TRIG_MAX (libm's sin and cos
+ * beyond it, and for inf and NaN). The reduction is straight-line code, the same in
+ * fmugen_sin and fmugen_cos, so a compiler computes it once for both of one angle; libm's
+ * sincos costs about twice as much (bench/runtime). Float code calls sinf and cosf. */
+#define FMUGEN_TRIG_MAX 1e5
+
+static inline int fmugen_trig_reduce(double x, double *v)
+{
+    static const double invpio2 = 6.36619772367581382433e-01, pio2_1 = 1.57079632673412561417e+00,
+                        pio2_2 = 6.07710050630396597660e-11, pio2_2t = 2.02226624879595063154e-21,
+                        toint = 6755399441055744.0; /* 1.5 * 2^52: adding it rounds to an integer */
+    static const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
+                        S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
+                        S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
+    static const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
+                        C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
+                        C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
+    const double y = fabs(x) <= FMUGEN_TRIG_MAX ? x : 0.0; /* the caller uses libm otherwise */
+    const double k = (y * invpio2 + toint) - toint;
+    const double r = ((y - k * pio2_1) - k * pio2_2) - k * pio2_2t;
+    const double z = r * r, hz = 0.5 * z, w = 1.0 - hz;
+
+    v[0] = r + z * r * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
+    v[1] = w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
+    return (int)k;
+}
+
+/* sin(x) = +-sin r or +-cos r by the quadrant (see fmugen_trig_reduce). */
+static inline double fmugen_sin(double x)
+{
+    double v[2];
+    const int n = fmugen_trig_reduce(x, v);
+
+    return fabs(x) <= FMUGEN_TRIG_MAX ? (double)(1 - (n & 2)) * v[n & 1] : sin(x);
+}
+
+/* cos(x) = sin(x + pi/2): the quadrant one further. */
+static inline double fmugen_cos(double x)
+{
+    double v[2];
+    const int n = fmugen_trig_reduce(x, v) + 1;
+
+    return fabs(x) <= FMUGEN_TRIG_MAX ? (double)(1 - (n & 2)) * v[n & 1] : cos(x);
+}
 
 /* Factor a symmetric positive definite n*n row-major matrix A = L L^T in place (double).
  * Only the lower triangle (including the diagonal) of A is read; it is overwritten by the

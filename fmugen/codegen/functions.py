@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..derive import Dynamics
-from ..derive.derivatives import forward_dynamics_rhs, inverse_dynamics_vector
+from ..derive.derivatives import forward_dynamics_rhs, friction_force, inverse_dynamics_vector
 from ..derive.tape import TapeSymbol
 from ..errors import DerivationError
 from .config import CConfig
@@ -102,7 +102,7 @@ def functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
     prog = dyn.program
     tape = prog.tape
     out = prog.outputs
-    Q = dyn.Q
+    Q = friction_force(dyn)
     Qe = out["Q_ext"] if nf else sp.zeros(n, 1)
     tau = inverse_dynamics_vector(dyn)
     rhs = forward_dynamics_rhs(dyn)

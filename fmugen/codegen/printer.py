@@ -60,6 +60,27 @@ class CPrinter(C99CodePrinter):
     _print_Pi = _print_Exp1 = _print_EulerGamma = _print_Catalan = _print_NumberSymbol
     _print_GoldenRatio = _print_TribonacciConstant = _print_NumberSymbol
 
+    def _print_sin(self, expr: sp.sin) -> str:
+        """double: ``fmugen_sin`` of fmugen_linalg.h (inline, no call; libm's float ``sinf``)."""
+        if self.config.precision == "double":
+            return f"fmugen_sin({self._print(expr.args[0])})"
+        return super()._print_sin(expr)
+
+    def _print_cos(self, expr: sp.cos) -> str:
+        """double: ``fmugen_cos`` of fmugen_linalg.h (it shares its reduction with ``fmugen_sin``)."""
+        if self.config.precision == "double":
+            return f"fmugen_cos({self._print(expr.args[0])})"
+        return super()._print_cos(expr)
+
+    def _print_Piecewise(self, expr: sp.Piecewise) -> str:
+        """``(c1 ? e1 : (c2 ? e2 : ...))`` on one line (the last condition must be True)."""
+        if expr.args[-1].cond != sp.true:
+            raise DerivationError(f"a Piecewise without a default branch has no C value: {expr}")
+        text = self._print(expr.args[-1].expr)
+        for e, c in reversed(expr.args[:-1]):
+            text = f"(({self._print(c)}) ? ({self._print(e)}) : ({text}))"
+        return text
+
     def _print_Pow(self, expr: sp.Pow) -> str:
         base, exp = expr.base, expr.exp
         one = f"1.0{self.config.suffix}"

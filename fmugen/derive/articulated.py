@@ -16,7 +16,9 @@ the joint axis), the velocity product ``c_i = v_i x s_i xd_i`` and the bias forc
    pivot), ``u_i = tau_i - S_i . p^A_i``, and to the parent ``I^a_i = I^A_i - U_i U_i^T / D_i`` and
    ``p^a_i = p^A_i + I^a_i c_i + U_i u_i / D_i``;
 3. base to tip, from the base acceleration ``-g``: ``a'_i = X a_p + c_i``,
-   ``qdd_i = (u_i - U_i . a'_i) / D_i``, ``a_i = a'_i + S_i qdd_i``.
+   ``qdd_i = (u_i - U_i . a'_i) / D_i``, ``a_i = a'_i + S_i qdd_i``. (Evaluating
+   ``qdd_i = (u_i - U_i . c_i) / D_i - (X^T U_i / D_i) . a_p`` instead, to shorten the chain of
+   dependent operations from ``a_p`` to ``a_i``, costs 6 % more operations and measured no faster.)
 
 ``tau_i`` is the whole generalized force on coordinate ``i``: the input u, friction and ``J^T F``
 of the external forces. ``1 / D_i`` is recorded once per joint. The articulated inertias are
@@ -223,7 +225,7 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
     c = [tuple(t.vector(x) for x in _scaled(tree.sdot[i], tree.xd[i])) for i in range(n)]
     IA = [Articulated.rigid(b) for b in tree.bodies]
     pA = [tuple(t.vector(x) for x in cross_force(tree.v[i], tree.h[i])) for i in range(n)]
-    U, Dinv, u, D = [None] * n, [None] * n, [None] * n, [None] * n
+    U, Dinv, u, D = ([None] * n for _ in range(4))
     for i in tree.up:
         j, k = joints[i], joints[i].coordinate
         X = IA[i].recorded(t)
@@ -231,13 +233,13 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
         D[i] = t(sdot(S[i], U[i]) + armature[k])
         Dinv[i] = t(1 / D[i])
         u[i] = t(tau[k] - sdot(S[i], pA[i]))
-        if j.parent < 0:
-            continue
         flat = [*U[i][0], *U[i][1]]
         axis = [r for r in range(6) if [*S[i][0], *S[i][1]][r] != 0]
         free = armature[k] == 0 and len(axis) == 1  # then I^a S = 0: the axis row and column vanish
         # without a rotor, U_axis / D = 1 / n exactly (D = n U_axis)
         UD = [1 / j.multiplier if free and r in axis else t(x * Dinv[i]) for r, x in enumerate(flat)]
+        if j.parent < 0:
+            continue
         Ia = Articulated.from_entries(
             lambda r, s: sp.S.Zero if free and (r in axis or s in axis) else t(X.entry(r, s) - flat[r] * UD[s]))
         b = Ia.times(t, c[i])

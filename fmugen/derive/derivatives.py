@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import sympy as sp
 
+from .articulated import force_input_symbols
 from .lagrange import Dynamics
 from .tape import Tape, TapeSymbol
 
@@ -78,20 +79,26 @@ class Jacobians:
     dU_dq: sp.Matrix
 
 
+def friction_force(dyn: Dynamics) -> sp.Matrix:
+    """The friction's generalized force Q as the generated code evaluates it (a tunable Coulomb
+    level guarded, so that the tanh is skipped where the level is zero at run time)."""
+    return dyn.program.outputs.get("Q", dyn.Q)
+
+
 def inverse_dynamics_vector(dyn: Dynamics) -> sp.Matrix:
     """``tau = M qdd + c + g + f - J^T F`` as tape expressions (f = -Q, the friction)."""
     out = dyn.program.outputs
     Qe = out["Q_ext"] if dyn.inputs else sp.zeros(dyn.dof, 1)
-    return out["tau"] - dyn.Q - Qe
+    return out["tau"] - friction_force(dyn) - Qe
 
 
 def forward_dynamics_rhs(dyn: Dynamics) -> sp.Matrix:
     """``u - c - g - f + J^T F``, the right-hand side that ``M qdd`` equals, with ``u`` the
     symbols ``u1..un`` (forward dynamics solves ``M qdd = rhs``)."""
     out = dyn.program.outputs
-    u = sp.Matrix([sp.Symbol(f"u{i + 1}") for i in range(dyn.dof)])
+    u = sp.Matrix(force_input_symbols(dyn.dof))
     Qe = out["Q_ext"] if dyn.inputs else sp.zeros(dyn.dof, 1)
-    return u + dyn.Q + Qe - out["cg"]
+    return u + friction_force(dyn) + Qe - out["cg"]
 
 
 #: Recording the tangents appends to the derivation's tape: one thread at a time (a library and
@@ -160,7 +167,7 @@ def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
             n = dyn.dof
             tangents = _Tangents(dyn.program.tape)
             Qe = dyn.program.outputs["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
-            phi = [dyn.program.tape(J.dT_dq[k] - J.dU_dq[k] + dyn.Q[k] + Qe[k]) for k in range(n)]
+            phi = [dyn.program.tape(J.dT_dq[k] - J.dU_dq[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
             mom = list(J.dT_dqd)
             cols_q = [tangents.derivatives([*phi, *mom], x) for x in dyn.q]
             cols_qd = [tangents.derivatives(phi, x) for x in dyn.qd]
@@ -173,5 +180,5 @@ def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
     return cache["lagrangian_derivatives"]
 
 
-__all__ = ["Jacobians", "LagrangianDerivatives", "forward_dynamics_rhs", "inverse_dynamics_vector",
+__all__ = ["Jacobians", "LagrangianDerivatives", "forward_dynamics_rhs", "friction_force", "inverse_dynamics_vector",
            "jacobians", "lagrangian_derivatives"]

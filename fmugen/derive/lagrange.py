@@ -219,12 +219,17 @@ def _lagrangian_program(model: Model, q, qd, values) -> tuple[Program, sp.Matrix
     return Program(Tape(()), outputs, qdd, ()), Q
 
 
-def _friction(model: Model, qd, values) -> sp.Matrix:
+def _friction(model: Model, qd, values, guarded: bool = False) -> sp.Matrix:
+    """The friction's generalized force; ``guarded``: a tunable Coulomb level ``F_c`` as
+    ``Piecewise((0, Eq(F_c, 0)), (F_c tanh(qd / v_c), True))``, so that the generated code skips
+    the tanh where the level is zero at run time (the form the tape records for the C code)."""
     Q = sp.zeros(model.dof, 1)
     for i, drive in enumerate(model.drives):
         Q[i] = -(drive.viscous + drive.gear_ratio**2 * drive.motor_viscous) * qd[i]
         if drive.coulomb != 0:
-            Q[i] -= drive.coulomb * sp.tanh(qd[i] / drive.coulomb_velocity)
+            term = drive.coulomb * sp.tanh(qd[i] / drive.coulomb_velocity)
+            tunable = guarded and not (drive.coulomb.xreplace(values) if values else drive.coulomb).is_number
+            Q[i] -= sp.Piecewise((0, sp.Eq(drive.coulomb, 0)), (term, True)) if tunable else term
     return Q.xreplace(values) if values else Q
 
 
@@ -254,7 +259,7 @@ def derive(model: Model, fixed_parameters: bool = False) -> Dynamics:
         program, Q = _lagrangian_program(model, q, qd, values)
     else:
         Q = _friction(model, qd, values)
-        program = tree_program(model, q, qd, values, Q)
+        program = tree_program(model, q, qd, values, _friction(model, qd, values, guarded=True))
     allowed = set(q) | set(qd) | set(program.qdd) | ({p.symbol for p in model.parameters} if not values else set())
     checks = [("M", "M"), ("g", "g"), ("T", "T"), ("U", "U"), ("tau", "inverse dynamics"), ("Q_ext", "J^T F")]
     for name, label in checks:

@@ -264,9 +264,10 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
     values
         Numbers for the parameter symbols (fixed-parameter mode), or ``None``.
     friction
-        The friction's generalized force ``Q(q, qd)`` (n x 1), for forward dynamics by the
-        articulated-body algorithm (outputs ``qdd`` and ``pivots``, recorded last, when no
-        coordinate drives several joints); ``None``: zero.
+        The friction's generalized force ``Q(q, qd)`` (n x 1, the output ``Q``: the form the
+        generated code evaluates), for forward dynamics by the articulated-body algorithm
+        (outputs ``qdd`` and ``pivots``, recorded last, when no coordinate drives several
+        joints); ``None``: zero.
     """
     n = len(q)
     qdd = acceleration_symbols(n)
@@ -310,10 +311,10 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
             T = T + rotor * qd[c] ** 2 / 2
     outputs = {"M": M.applyfunc(t), "S": S.applyfunc(t), "T": sp.Matrix([t(T)]), "U": sp.Matrix([U]),
                **{k: v.applyfunc(t) for k, v in vecs.items()}}
+    Q = outputs["Q"] = friction if friction is not None else sp.zeros(n, 1)
     if representable(joints):  # recorded after everything else, whose entries keep their numbers
         armature = [t(tree.sub(d.gear_ratio) ** 2 * tree.sub(d.motor_inertia)) for d in model.drives]
         armature += [sp.S.Zero] * (n - len(armature))
-        Q = friction if friction is not None else sp.zeros(n, 1)
         tau = [sp.Add(u, Q[k], outputs["Q_ext"][k]) for k, u in enumerate(force_input_symbols(n))]
         aba = articulated_body(tree, tau, armature)
         outputs["qdd"] = aba.qdd

@@ -28,7 +28,7 @@ int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robo
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x26 = p[0] + p[1];
     /* from here on, terms that depend on the state */
-    const double x1 = sin(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x9 = -x1*x5;
     M[0] = x26;
     M[1] = -x9;
@@ -45,8 +45,8 @@ int pr_robot_coriolis_matrix(const pr_robot_real *p, const pr_robot_real *q, con
     }
     const double x5 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x20 = -qd[1]*x5;
     const double x31 = -qd[0]*x1;
     const double x35 = p[1]*x31 - qd[1]*x5;
@@ -73,8 +73,8 @@ int pr_robot_coriolis(const pr_robot_real *p, const pr_robot_real *q, const pr_r
     }
     const double x5 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
@@ -127,8 +127,8 @@ int pr_robot_inverse_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
@@ -167,8 +167,8 @@ int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
     const double x91 = p[1] + x5*x90;
     const double x95 = -p[1] + x91;
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x11 = (x1*x1);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
@@ -190,16 +190,16 @@ int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
     const double x103 = p[0] + x99;
     const double x104 = (1.0/x103);
     const double x105 = u[0] + x101;
-    const double x106 = x104*x105;
-    const double x107 = -x1*x106;
-    const double x109 = x107 + x77;
-    const double x111 = (x109*x5 + x89)*x88;
+    const double x107 = x104*x105;
+    const double x108 = -x1*x107;
+    const double x110 = x108 + x77;
+    const double x112 = (x110*x5 + x89)*x88;
     if (!(x103 > 0.0) || !isfinite(x103)
         || !(x8 > 0.0) || !isfinite(x8)) {
         return FMUGEN_ERR_NOT_PD;
     }
-    qdd[0] = x106;
-    qdd[1] = x111;
+    qdd[0] = x107;
+    qdd[1] = x112;
     return FMUGEN_OK;
 }
 
@@ -212,8 +212,8 @@ int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_rob
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x33 = p[0]*qd[0];
@@ -234,8 +234,8 @@ int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     }
     const double x5 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
@@ -251,38 +251,38 @@ int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x70 = qd[1]*x35;
     const double x72 = x66 + x69;
     const double x73 = x67 + x70;
-    const double x112 = -x5*x64;
-    const double x113 = -p[1]*x63;
-    const double x114 = x31*x35 + x31*x43;
-    const double x115 = -qd[1]*x43;
-    const double x116 = x112 + x114;
-    const double x117 = x115 + x67;
-    const double x118 = -x69 + x113;
-    const double x119 = x0*x118 + x0*x72 + x1*x117 - x1*x73;
-    const double x121 = -p[1]*x1;
-    const double x122 = -p[1]*x0;
-    const double x123 = -qd[1]*x0;
-    const double x124 = qd[1]*x1;
-    const double x125 = -x123*x5;
-    const double x126 = p[1]*x123;
+    const double x113 = -x5*x64;
+    const double x114 = -p[1]*x63;
+    const double x115 = x31*x35 + x31*x43;
+    const double x116 = -qd[1]*x43;
+    const double x117 = x113 + x115;
+    const double x118 = x116 + x67;
+    const double x119 = -x69 + x114;
+    const double x120 = x0*x119 + x0*x72 + x1*x118 - x1*x73;
+    const double x122 = -p[1]*x1;
+    const double x123 = -p[1]*x0;
+    const double x124 = -qd[1]*x0;
+    const double x125 = qd[1]*x1;
+    const double x126 = -x124*x5;
     const double x127 = p[1]*x124;
-    const double x128 = x0*x35 + x122*x31 - x1*x36 - x121*x32;
-    const double x129 = -qd[1]*x122;
-    const double x130 = qd[1]*x121;
-    const double x131 = x125 + x128;
+    const double x128 = p[1]*x125;
+    const double x129 = x0*x35 + x123*x31 - x1*x36 - x122*x32;
+    const double x130 = -qd[1]*x123;
+    const double x131 = qd[1]*x122;
     const double x132 = x126 + x129;
     const double x133 = x127 + x130;
-    const double x134 = x0*x133 + x1*x132;
-    const double x136 = -qd[1]*x5 + x35;
-    const double x137 = x136 + x43;
-    const double x138 = x0*x137;
+    const double x134 = x128 + x131;
+    const double x135 = x0*x134 + x1*x133;
+    const double x137 = -qd[1]*x5 + x35;
+    const double x138 = x137 + x43;
+    const double x139 = x0*x138;
     dtau_dq[0] = 0;
-    dtau_dq[1] = -x119;
+    dtau_dq[1] = -x120;
     dtau_dq[2] = 0;
-    dtau_dq[3] = x116;
-    dtau_dqd[0] = -x134;
-    dtau_dqd[1] = -x138;
-    dtau_dqd[2] = x131;
+    dtau_dq[3] = x117;
+    dtau_dqd[0] = -x135;
+    dtau_dqd[1] = -x139;
+    dtau_dqd[2] = x132;
     dtau_dqd[3] = 0;
     return FMUGEN_OK;
 }
@@ -303,8 +303,8 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x26 = p[0] + p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x9 = -x1*x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
@@ -346,38 +346,38 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x67 = p[1]*x64;
     const double x72 = x66 + x69;
     const double x73 = x67 + x70;
-    const double x112 = -x5*x64;
-    const double x113 = -p[1]*x63;
-    const double x114 = x31*x35 + x31*x43;
-    const double x115 = -qd[1]*x43;
-    const double x116 = x112 + x114;
-    const double x117 = x115 + x67;
-    const double x118 = -x69 + x113;
-    const double x119 = x0*x118 + x0*x72 + x1*x117 - x1*x73;
-    const double x121 = -p[1]*x1;
-    const double x122 = -p[1]*x0;
-    const double x123 = -qd[1]*x0;
-    const double x124 = qd[1]*x1;
-    const double x125 = -x123*x5;
-    const double x126 = p[1]*x123;
+    const double x113 = -x5*x64;
+    const double x114 = -p[1]*x63;
+    const double x115 = x31*x35 + x31*x43;
+    const double x116 = -qd[1]*x43;
+    const double x117 = x113 + x115;
+    const double x118 = x116 + x67;
+    const double x119 = -x69 + x114;
+    const double x120 = x0*x119 + x0*x72 + x1*x118 - x1*x73;
+    const double x122 = -p[1]*x1;
+    const double x123 = -p[1]*x0;
+    const double x124 = -qd[1]*x0;
+    const double x125 = qd[1]*x1;
+    const double x126 = -x124*x5;
     const double x127 = p[1]*x124;
-    const double x128 = x0*x35 + x122*x31 - x1*x36 - x121*x32;
-    const double x129 = -qd[1]*x122;
-    const double x130 = qd[1]*x121;
-    const double x131 = x125 + x128;
+    const double x128 = p[1]*x125;
+    const double x129 = x0*x35 + x123*x31 - x1*x36 - x122*x32;
+    const double x130 = -qd[1]*x123;
+    const double x131 = qd[1]*x122;
     const double x132 = x126 + x129;
     const double x133 = x127 + x130;
-    const double x134 = x0*x133 + x1*x132;
-    const double x136 = -qd[1]*x5 + x35;
-    const double x137 = x136 + x43;
-    const double x138 = x0*x137;
+    const double x134 = x128 + x131;
+    const double x135 = x0*x134 + x1*x133;
+    const double x137 = -qd[1]*x5 + x35;
+    const double x138 = x137 + x43;
+    const double x139 = x0*x138;
     dqdd_dq[0] = 0;
-    dqdd_dq[1] = x119;
+    dqdd_dq[1] = x120;
     dqdd_dq[2] = 0;
-    dqdd_dq[3] = -x116;
-    dqdd_dqd[0] = x134;
-    dqdd_dqd[1] = x138;
-    dqdd_dqd[2] = -x131;
+    dqdd_dq[3] = -x117;
+    dqdd_dqd[0] = x135;
+    dqdd_dqd[1] = x139;
+    dqdd_dqd[2] = -x132;
     dqdd_dqd[3] = 0;
     dqdd_du[0] = 1.0;
     dqdd_du[1] = 0.0;
@@ -422,8 +422,8 @@ int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, 
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x9 = -x1*x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
@@ -433,15 +433,15 @@ int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, 
     const double x36 = p[1]*x32;
     const double x42 = x32*x5;
     const double x43 = -p[1]*x31;
-    const double x120 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x121 = -p[1]*x1;
-    const double x122 = -p[1]*x0;
-    const double x135 = (1.0/2.0)*x33 + (1.0/2.0)*p[0]*qd[0] + (1.0/2.0)*x121*x31 + (1.0/2.0)*x122*x32 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
-    const double x139 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*x8 - 1.0/2.0*x31*x5;
+    const double x121 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
+    const double x122 = -p[1]*x1;
+    const double x123 = -p[1]*x0;
+    const double x136 = (1.0/2.0)*x33 + (1.0/2.0)*p[0]*qd[0] + (1.0/2.0)*x122*x31 + (1.0/2.0)*x123*x32 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
+    const double x140 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*x8 - 1.0/2.0*x31*x5;
     dT_dq[0] = 0;
-    dT_dq[1] = x120;
-    dT_dqd[0] = x135;
-    dT_dqd[1] = x139;
+    dT_dq[1] = x121;
+    dT_dqd[0] = x136;
+    dT_dqd[1] = x140;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;
@@ -455,34 +455,34 @@ int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real 
     }
     const double x5 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x10 = x0*x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
     const double x42 = x32*x5;
     const double x43 = -p[1]*x31;
-    const double x120 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x140 = -x31*x5;
-    const double x141 = -((1.0/2.0)*x35 + (1.0/2.0)*x43)*x31 - 1.0/2.0*qd[1]*x140;
-    const double x142 = (1.0/2.0)*qd[1]*x10 - 1.0/2.0*x0*x35 - 1.0/2.0*x0*x43;
-    const double x143 = -1.0/2.0*x42 - 1.0/2.0*x32*x5;
-    const double x144 = (1.0/2.0)*qd[1]*x10 - ((1.0/2.0)*x35 + (1.0/2.0)*x43)*x0;
+    const double x121 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
+    const double x141 = -x31*x5;
+    const double x142 = -((1.0/2.0)*x35 + (1.0/2.0)*x43)*x31 - 1.0/2.0*qd[1]*x141;
+    const double x143 = (1.0/2.0)*qd[1]*x10 - 1.0/2.0*x0*x35 - 1.0/2.0*x0*x43;
+    const double x144 = -1.0/2.0*x42 - 1.0/2.0*x32*x5;
+    const double x145 = (1.0/2.0)*qd[1]*x10 - ((1.0/2.0)*x35 + (1.0/2.0)*x43)*x0;
     phi[0] = 0;
-    phi[1] = x120;
+    phi[1] = x121;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;
-    dphi_dq[3] = x141;
+    dphi_dq[3] = x142;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
-    dphi_dqd[2] = x144;
-    dphi_dqd[3] = x143;
+    dphi_dqd[2] = x145;
+    dphi_dqd[3] = x144;
     dmom_dq[0] = 0;
-    dmom_dq[1] = x142;
+    dmom_dq[1] = x143;
     dmom_dq[2] = 0;
-    dmom_dq[3] = x143;
+    dmom_dq[3] = x144;
     return FMUGEN_OK;
 }
 
@@ -512,8 +512,8 @@ int pr_robot_frame_pose(const pr_robot_real *p, const pr_robot_real *q, int fram
         break;
     }
     case PR_ROBOT_FRAME_ARM: {
-        const double x0 = cos(q[1]);
-        const double x1 = sin(q[1]);
+        const double x0 = fmugen_cos(q[1]);
+        const double x1 = fmugen_sin(q[1]);
         R[0] = x1;
         R[1] = x0;
         R[2] = 0;
