@@ -18,6 +18,15 @@
 #define FMUGEN_ERR_NOT_PD (-2)  /* mass matrix not positive definite */
 #define FMUGEN_ERR_ARG (-3)     /* invalid size or index argument (n <= 0, an unknown frame) */
 
+/* GCC's loop vectorizer (-O3) turns the solver's short inner loops (n <= ~30) into vector code
+ * with run-time alias and trip-count checks that cost more than they save: the Panda's forward
+ * dynamics by Cholesky took 1.6x as long at -O3 -march=native as at -O2 (bench/runtime). */
+#if defined(__GNUC__) && !defined(__clang__)
+#define FMUGEN_NO_LOOP_VECTORIZE __attribute__((optimize("no-tree-loop-vectorize")))
+#else
+#define FMUGEN_NO_LOOP_VECTORIZE
+#endif
+
 /* sin and cos in double without a call: x = k pi/2 + r, r in [-pi/4, pi/4], by Cody-Waite
  * reduction with fdlibm's 33-bit parts of pi/2 (exact products for |k| < 2^20), then fdlibm's
  * kernels (__kernel_sin, __kernel_cos: degree 13 and 14) and the quadrant k mod 4 picked without
@@ -71,7 +80,7 @@ static inline double fmugen_cos(double x)
  * Cholesky factor L; the strict upper triangle is left untouched. A pivot that is <= 0 or not
  * finite (this includes NaN entries anywhere in the lower triangle, which propagate into a
  * pivot) gives FMUGEN_ERR_NOT_PD. */
-static inline int fmugen_cholesky_factor(double *A, int n)
+FMUGEN_NO_LOOP_VECTORIZE static inline int fmugen_cholesky_factor(double *A, int n)
 {
     int i, j, k;
 
@@ -105,7 +114,7 @@ static inline int fmugen_cholesky_factor(double *A, int n)
 
 /* Overwrite b by the solution x of L L^T x = b, with L from fmugen_cholesky_factor: one
  * forward and one back substitution (as often as there are right-hand sides). */
-static inline void fmugen_cholesky_substitute(const double *L, double *b, int n)
+FMUGEN_NO_LOOP_VECTORIZE static inline void fmugen_cholesky_substitute(const double *L, double *b, int n)
 {
     int i, k;
 
@@ -150,7 +159,7 @@ static inline int fmugen_cholesky_solve(double *A, double *b, int n)
  * Cholesky factor L; the strict upper triangle is left untouched. A pivot that is <= 0 or not
  * finite (this includes NaN entries anywhere in the lower triangle, which propagate into a
  * pivot) gives FMUGEN_ERR_NOT_PD. */
-static inline int fmugen_cholesky_factorf(float *A, int n)
+FMUGEN_NO_LOOP_VECTORIZE static inline int fmugen_cholesky_factorf(float *A, int n)
 {
     int i, j, k;
 
@@ -184,7 +193,7 @@ static inline int fmugen_cholesky_factorf(float *A, int n)
 
 /* Overwrite b by the solution x of L L^T x = b, with L from fmugen_cholesky_factorf: one
  * forward and one back substitution (as often as there are right-hand sides). */
-static inline void fmugen_cholesky_substitutef(const float *L, float *b, int n)
+FMUGEN_NO_LOOP_VECTORIZE static inline void fmugen_cholesky_substitutef(const float *L, float *b, int n)
 {
     int i, k;
 
