@@ -90,6 +90,9 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--precision", choices=("double", "float"), default="double",
                    help="C type of every array and intermediate (default double; float for "
                         "single-precision FPUs)")
+    c.add_argument("--forward-dynamics", choices=("auto", "articulated", "cholesky"), default="auto",
+                   help="how forward dynamics solves for qdd: the articulated-body algorithm (auto: "
+                        "wherever the model has it, i.e. no mimic joints) or M and a Cholesky solve")
     from .commands import add_commands
 
     add_commands(sub)
@@ -179,7 +182,7 @@ def _run(args: argparse.Namespace) -> int:
             print(build_fmu(dyn, out, platforms=platforms, fmi_version=args.fmi_version))
         elif args.command == "c":
             before = set(args.output.iterdir()) if args.output.is_dir() else set()
-            written = write_c(dyn, args.output, precision=args.precision)
+            written = write_c(dyn, args.output, precision=args.precision, forward_dynamics=args.forward_dynamics)
             for path in written:
                 print(path)
             replaced = [p.name for p in written if p in before]

@@ -51,7 +51,7 @@ def load(path: str | Path, fixed_parameters: bool = False, **options: object) ->
 
 def write_c(model_or_dynamics: ModelLike, directory: str | Path,
             fixed_parameters: bool | None = None, precision: Precision = "double",
-            check: bool = True) -> list[Path]:
+            check: bool = True, forward_dynamics: str = "auto") -> list[Path]:
     """Write the standalone C library: ``<name>_dynamics.h/.c`` and ``fmugen_linalg.h``.
 
     Parameters
@@ -71,13 +71,17 @@ def write_c(model_or_dynamics: ModelLike, directory: str | Path,
     check
         Check first that M is positive definite with the default parameters
         (:func:`~fmugen.derive.check_mass_matrix`; an error if it is singular everywhere).
+    forward_dynamics
+        ``"auto"`` (default: the articulated-body algorithm where the model has it),
+        ``"articulated"`` or ``"cholesky"`` (:attr:`fmugen.codegen.CConfig.forward_dynamics`).
 
     Returns
     -------
     list of Path
         The files written.
     """
-    return _write_c(checked(as_dynamics(model_or_dynamics, fixed_parameters), check), directory, precision)
+    return _write_c(checked(as_dynamics(model_or_dynamics, fixed_parameters), check), directory, precision,
+                    forward_dynamics)
 
 
 def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[str, ...] = ("x86_64-linux",),

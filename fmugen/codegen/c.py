@@ -14,7 +14,7 @@ from ..derive import Dynamics
 from ..files import write_files
 from ..model.names import c_stem
 from ..resources import render, runtime_dir
-from .config import CConfig, Precision
+from .config import CConfig, ForwardDynamics, Precision
 from .derivatives import derivative_functions
 from .functions import functions as c_functions
 from .kinematics import frame_table, kinematics_functions
@@ -128,13 +128,15 @@ def c_files(dyn: Dynamics, config: CConfig = CConfig()) -> tuple[CCode, dict[str
     return code, files
 
 
-def write_c(dyn: Dynamics, directory: str | Path, precision: Precision = "double") -> list[Path]:
+def write_c(dyn: Dynamics, directory: str | Path, precision: Precision = "double",
+            forward_dynamics: ForwardDynamics = "auto") -> list[Path]:
     """Write the standalone C library: ``<name>_dynamics.h/.c``, a ``<name>_<function>.c`` for
     each large function (compile them all together) and ``fmugen_linalg.h``.
 
     Everything is generated before the first file is written. A fixed-parameter derivation
     gives functions that ignore ``p``, which may then be NULL. ``precision`` is the C type of
-    every array and intermediate (``<name>_real``): ``double`` or ``float``.
+    every array and intermediate (``<name>_real``): ``double`` or ``float``; ``forward_dynamics``
+    as :attr:`CConfig.forward_dynamics`.
     """
-    _, files = c_files(dyn, CConfig(precision))
+    _, files = c_files(dyn, CConfig(precision, forward_dynamics=forward_dynamics))
     return write_files(files, directory)
