@@ -23,7 +23,7 @@ from fmugen.errors import DerivationError, FmugenError
 from fmugen.files import write_files
 from fmugen.fmu.build import compile_shared
 from fmugen.library import Library
-from fmugen.model import Coordinate, Drive, Link
+from fmugen.model import Coordinate, Drive, Parameter
 
 from test_pinocchio import PANDA_FINGERS, ROBOTS, random_states, rel, to_pin_q
 from test_tape import tree_model
@@ -85,9 +85,12 @@ def unmimicked_tree() -> fmugen.Model:
     links = list(model.links)
     links[4] = dataclasses.replace(links[4], coordinate=4)
     coords = (*model.coordinates, Coordinate("j4", "revolute"))
+    levels = [sp.Symbol("Fc1"), *(sp.Float(0.3),) * 4]  # the first one tunable (guarded in the C code)
     drives = tuple(Drive(motor_inertia=sp.Float(1e-4 * (k + 1)), gear_ratio=sp.Integer(20 + k), viscous=sp.Float(0.1),
-                         coulomb=sp.Float(0.3), coulomb_velocity=sp.Float(0.05)) for k in range(5))
-    return dataclasses.replace(model, name="tree5", links=tuple(links), coordinates=coords, drives=drives)
+                         coulomb=levels[k], coulomb_velocity=sp.Float(0.05)) for k in range(5))
+    params = (*model.parameters, Parameter("Fc1", 0.3, "N.m", "Coulomb level of j0"))
+    return dataclasses.replace(model, name="tree5", links=tuple(links), coordinates=coords, drives=drives,
+                               parameters=params)
 
 
 @pytest.mark.parametrize("fixed", [False, True])
@@ -97,13 +100,17 @@ def test_articulated_body_agrees_with_cholesky_on_a_tree_with_everything(fixed, 
     chol = dynamics_library(dyn, tmp_path / "chol", "cholesky")
     assert is_articulated(aba) and not is_articulated(chol)
     rng = np.random.default_rng(5)
-    for _ in range(20):
+    for k in range(20):
         q, qd, u = rng.uniform(-2, 2, 5), rng.uniform(-2, 2, 5), rng.uniform(-5, 5, 5)
         fext = rng.uniform(-5, 5, aba.n_external)
-        a, b = aba.forward_dynamics(q, qd, u, fext=fext), chol.forward_dynamics(q, qd, u, fext=fext)
+        params = {"Fc1": 0.0} if k % 2 and not fixed else None  # the guarded tanh skipped, or not
+        a, b = aba.forward_dynamics(q, qd, u, params, fext), chol.forward_dynamics(q, qd, u, params, fext)
         assert rel(a, b) <= 1e-11
         # and it inverts inverse dynamics
-        assert rel(aba.inverse_dynamics(q, qd, a, fext=fext), u) <= 1e-11
+        assert rel(aba.inverse_dynamics(q, qd, a, params, fext), u) <= 1e-11
+        level = 0.0 if params else 0.3
+        f0 = 0.1 * qd[0] + level * np.tanh(qd[0] / 0.05)
+        assert aba.friction(q, qd, params)[0] == pytest.approx(f0, rel=1e-14, abs=1e-15)
 
 
 def test_mimic_joints_fall_back_to_cholesky(tmp_path):

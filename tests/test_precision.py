@@ -152,6 +152,40 @@ def test_the_float_and_double_cholesky_solvers_agree(tmp_path):
     assert so.solve_float(Ak.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), bk.ctypes.data_as(ctypes.POINTER(ctypes.c_float)), n) == -2
 
 
+TRIG_WRAPPER = r"""
+#include "fmugen_linalg.h"
+void both(const double *x, double *s, double *c, int n) { int i; for (i = 0; i < n; ++i) { s[i] = fmugen_sin(x[i]); c[i] = fmugen_cos(x[i]); } }
+"""
+
+
+def test_inline_sin_and_cos_are_within_a_few_ulp(tmp_path):
+    """fmugen_sin/fmugen_cos (the double code's) against mpmath at 40 digits: joint angles, small
+    and large arguments, the quadrant boundaries; libm's results beyond FMUGEN_TRIG_MAX and for inf/NaN."""
+    import mpmath
+
+    (tmp_path / "trig.c").write_text(TRIG_WRAPPER)
+    lib = tmp_path / "libtrig.so"
+    subprocess.run([*find_compiler(), *STRICT, "-O2", "-fPIC", "-shared", f"-I{runtime_dir()}", str(tmp_path / "trig.c"),
+                    "-o", str(lib), "-lm"], check=True, capture_output=True)
+    rng = np.random.default_rng(4)
+    k = np.arange(-40, 41)
+    x = np.concatenate([rng.uniform(-7, 7, 4000), rng.uniform(-1e5, 1e5, 2000), rng.uniform(-1e-3, 1e-3, 500),
+                        k * np.pi / 4, np.nextafter(k * np.pi / 4, 10.0), [0.0, -0.0, 1e-300, 2e5, -3e7]])
+    s, c = np.zeros_like(x), np.zeros_like(x)
+    ptr = ctypes.POINTER(ctypes.c_double)
+    ctypes.CDLL(str(lib)).both(x.ctypes.data_as(ptr), s.ctypes.data_as(ptr), c.ctypes.data_as(ptr), len(x))
+    mpmath.mp.dps = 40
+    worst = 0.0
+    for xi, si, ci in zip(x, s, c):
+        for got, exact in ((si, mpmath.sin(mpmath.mpf(float(xi)))), (ci, mpmath.cos(mpmath.mpf(float(xi))))):
+            ulp = np.spacing(abs(float(exact))) if float(exact) != 0 else 5e-324
+            worst = max(worst, float(abs(mpmath.mpf(float(got)) - exact)) / ulp)
+    assert worst <= 2.5, worst
+    huge = np.array([np.inf, np.nan])
+    ctypes.CDLL(str(lib)).both(huge.ctypes.data_as(ptr), s.ctypes.data_as(ptr), c.ctypes.data_as(ptr), 2)
+    assert np.isnan(s[:2]).all() and np.isnan(c[:2]).all()
+
+
 def test_cli_writes_float_c(tmp_path, capsys):
     assert main(["c", str(MODELS / "pr_robot.toml"), "-o", str(tmp_path), "--precision", "float"]) == 0
     assert "typedef float pr_robot_real;" in (tmp_path / "pr_robot_dynamics.h").read_text()
