@@ -7,7 +7,7 @@ symbolic and with fixed parameters, the C is generated in float for the Cortex-M
 flags of the tests, linked with the harness of tests/embedded/ and run under QEMU:
 
 * flash: each function's ``.text`` in the object (``-ffunction-sections``; forward dynamics
-  includes its inlined Cholesky), and the library code the image pulls in (newlib's libm);
+  is the articulated-body algorithm, no Cholesky), and the library code the image pulls in (newlib's libm);
 * stack: ``-fstack-usage`` of each function (its own frame), and for the functions main.c calls
   the stack the call used on the target, libm included (painted, then scanned);
 * instructions per call, counted by QEMU (``-icount``, see tests/embedded/harness.py): **QEMU
@@ -145,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
              "instructions, not cycles**: it models no pipeline, no flash wait states, no FPU latencies "
              "(VDIV.F32 and VSQRT.F32 take 14 cycles on an M4) and no caches, so multiply by a core's CPI "
              "for time. Instructions are the mean of 5 calls at one state, libm calls included (their argument "
-             "reduction makes them vary a little with q). Forward dynamics includes its inlined Cholesky solve. "
+             "reduction makes them vary a little with q). Forward dynamics is the articulated-body algorithm (no Cholesky). "
              "Stack: the function's own frame (`-fstack-usage`) and what a call used on the target, libm "
              "included (the stack painted before the call and scanned after it)."]
     goal = None
