@@ -73,15 +73,16 @@ def test_float_text_has_float_types_and_literals_only(name):
     body = re.sub(r"/\*.*?\*/", "", source, flags=re.S)  # comments may quote numbers
     unsuffixed = [m.group(0) for m in LITERAL.finditer(body) if not m.group(2)]
     assert not unsuffixed, f"float literals without the f suffix: {unsuffixed[:5]}"
-    # forward dynamics by the articulated-body algorithm; its derivatives factor M in float
-    assert "fmugen_cholesky_factorf(" in source and "sinf(" in source and "M_PI" not in source
+    # forward dynamics by the articulated-body algorithm; no double solver or double sin anywhere
+    assert "by the articulated-body algorithm" in source and "sinf(" in source and "M_PI" not in source
+    assert "fmugen_sin(" not in source and "fmugen_cholesky_solve(" not in source
 
 
 def test_double_stays_the_default():
     code = generate(robot_dynamics("puma560"))
     assert code.precision == "double"
     assert "typedef double puma560_real;" in code.files["puma560_dynamics.h"]
-    assert "fmugen_cholesky_factor(" in code.files["puma560_dynamics.c"]
+    assert "fmugen_sin(" in code.files["puma560_dynamics.c"]  # the double code's inline sin
 
 
 def test_float_literals_of_numbers_symbols_and_rationals():
