@@ -17,6 +17,9 @@ from ..errors import FmugenError
 
 Precision = Literal["double", "float"]
 PRECISIONS: tuple[Precision, ...] = ("double", "float")
+#: How forward dynamics solves for qdd: see :attr:`CConfig.forward_dynamics`.
+ForwardDynamics = Literal["auto", "articulated", "cholesky"]
+FORWARD_DYNAMICS: tuple[ForwardDynamics, ...] = ("auto", "articulated", "cholesky")
 
 
 @dataclass(frozen=True)
@@ -49,6 +52,11 @@ class CConfig:
         (S of a 20-link chain, the Panda's derivative functions).
     part_ops
         The operations of one part of a split function.
+    forward_dynamics
+        How ``<name>_forward_dynamics`` solves for qdd: ``"articulated"``, the articulated-body
+        recursion on the tape (O(n), no mass matrix; a kinematic tree without mimic joints);
+        ``"cholesky"``, M and the right-hand side, then a Cholesky solve; ``"auto"`` (default),
+        the articulated-body recursion wherever the model has it.
     """
 
     precision: Precision = "double"
@@ -57,12 +65,16 @@ class CConfig:
     lagrangian_derivatives: bool = False
     split_ops: int = 4000
     part_ops: int = 1000
+    forward_dynamics: ForwardDynamics = "auto"
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:
             raise FmugenError(f"precision must be one of {', '.join(PRECISIONS)}, got {self.precision!r}")
         if self.split_ops < 1 or self.part_ops < 1:
             raise FmugenError(f"split_ops and part_ops must be positive, got {self.split_ops} and {self.part_ops}")
+        if self.forward_dynamics not in FORWARD_DYNAMICS:
+            raise FmugenError(f"forward_dynamics must be one of {', '.join(FORWARD_DYNAMICS)}, "
+                              f"got {self.forward_dynamics!r}")
 
     @property
     def real(self) -> str:

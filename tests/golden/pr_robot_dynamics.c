@@ -28,7 +28,7 @@ int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robo
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x26 = p[0] + p[1];
     /* from here on, terms that depend on the state */
-    const double x1 = sin(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x9 = -x1*x5;
     M[0] = x26;
     M[1] = -x9;
@@ -45,8 +45,8 @@ int pr_robot_coriolis_matrix(const pr_robot_real *p, const pr_robot_real *q, con
     }
     const double x5 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x20 = -qd[1]*x5;
     const double x31 = -qd[0]*x1;
     const double x35 = p[1]*x31 - qd[1]*x5;
@@ -73,8 +73,8 @@ int pr_robot_coriolis(const pr_robot_real *p, const pr_robot_real *q, const pr_r
     }
     const double x5 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
@@ -127,8 +127,8 @@ int pr_robot_inverse_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
@@ -154,23 +154,22 @@ int pr_robot_inverse_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
     return FMUGEN_OK;
 }
 
-/* forward dynamics qdd = M^-1 (u - c - g - f), by Cholesky of M */
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm */
 int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd)
 {
-    double A[4];
-    double b[2];
-    int status;
-    int i;
     if (p == NULL || q == NULL || qd == NULL || u == NULL || qdd == NULL) {
         return FMUGEN_ERR_NULL;
     }
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
-    const double x26 = p[0] + p[1];
+    const double x88 = (1.0/x8);
+    const double x90 = -x5*x88;
+    const double x91 = p[1] + x5*x90;
+    const double x95 = -p[1] + x91;
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
-    const double x9 = -x1*x5;
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
+    const double x11 = (x1*x1);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
@@ -180,26 +179,27 @@ int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
     const double x70 = qd[1]*x35;
     const double x77 = qd[1]*x32;
     const double x78 = -qd[1]*x31;
-    const double x79 = -x5*x77;
-    const double x80 = p[1]*x77;
     const double x81 = p[1]*x78;
-    const double x82 = x68 + x79;
-    const double x83 = x69 + x80;
     const double x84 = x70 + x81;
-    const double x86 = x0*x84 + x1*x83;
-    A[0] = x26;
-    A[1] = -x9;
-    A[2] = A[1];
-    A[3] = x8;
-    b[0] = u[0] + x86;
-    b[1] = u[1] - x82;
-    status = fmugen_cholesky_solve(A, b, 2);
-    if (status != FMUGEN_OK) {
-        return status;
+    const double x89 = u[1] - x68;
+    const double x92 = x77*x91;
+    const double x94 = x89*x90 + x69 + x92;
+    const double x96 = x11*x95;
+    const double x99 = p[1] + x96;
+    const double x101 = x0*x84 + x1*x94;
+    const double x103 = p[0] + x99;
+    const double x104 = (1.0/x103);
+    const double x105 = u[0] + x101;
+    const double x107 = x104*x105;
+    const double x108 = -x1*x107;
+    const double x110 = x108 + x77;
+    const double x112 = (x110*x5 + x89)*x88;
+    if (!(x103 > 0.0) || !isfinite(x103)
+        || !(x8 > 0.0) || !isfinite(x8)) {
+        return FMUGEN_ERR_NOT_PD;
     }
-    for (i = 0; i < 2; ++i) {
-        qdd[i] = b[i];
-    }
+    qdd[0] = x107;
+    qdd[1] = x112;
     return FMUGEN_OK;
 }
 
@@ -212,8 +212,8 @@ int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_rob
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x33 = p[0]*qd[0];
@@ -234,8 +234,8 @@ int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     }
     const double x5 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x20 = -qd[1]*x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
@@ -257,18 +257,18 @@ int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x70 = qd[1]*x35;
     const double x72 = x66 + x69;
     const double x73 = x67 + x70;
-    const double x88 = -x5*x64;
-    const double x89 = -p[1]*x63;
-    const double x90 = x31*x35 + x31*x43;
-    const double x91 = -qd[1]*x43;
-    const double x92 = x88 + x90;
-    const double x93 = x67 + x91;
-    const double x94 = -x69 + x89;
-    const double x95 = x0*x72 + x0*x94 + x1*x93 - x1*x73;
+    const double x113 = -x5*x64;
+    const double x114 = -p[1]*x63;
+    const double x115 = x31*x35 + x31*x43;
+    const double x116 = -qd[1]*x43;
+    const double x117 = x113 + x115;
+    const double x118 = x116 + x67;
+    const double x119 = -x69 + x114;
+    const double x120 = x0*x119 + x0*x72 + x1*x118 - x1*x73;
     dtau_dq[0] = 0;
-    dtau_dq[1] = -x95;
+    dtau_dq[1] = -x120;
     dtau_dq[2] = 0;
-    dtau_dq[3] = x92;
+    dtau_dq[3] = x117;
     dtau_dqd[0] = 0;
     dtau_dqd[1] = -x51;
     dtau_dqd[2] = -x49;
@@ -287,8 +287,8 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x26 = p[0] + p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x9 = -x1*x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
@@ -341,21 +341,21 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x67 = p[1]*x64;
     const double x72 = x66 + x69;
     const double x73 = x67 + x70;
-    const double x88 = -x5*x64;
-    const double x89 = -p[1]*x63;
-    const double x90 = x31*x35 + x31*x43;
-    const double x91 = -qd[1]*x43;
-    const double x92 = x88 + x90;
-    const double x93 = x67 + x91;
-    const double x94 = -x69 + x89;
-    const double x95 = x0*x72 + x0*x94 + x1*x93 - x1*x73;
+    const double x113 = -x5*x64;
+    const double x114 = -p[1]*x63;
+    const double x115 = x31*x35 + x31*x43;
+    const double x116 = -qd[1]*x43;
+    const double x117 = x113 + x115;
+    const double x118 = x116 + x67;
+    const double x119 = -x69 + x114;
+    const double x120 = x0*x119 + x0*x72 + x1*x118 - x1*x73;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
-        const double z0 = ((x95))*r0;
-        const double z1 = ((-x92) - L1_0*z0)*r1;
+        const double z0 = ((x120))*r0;
+        const double z1 = ((-x117) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -403,8 +403,8 @@ int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, 
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x9 = -x1*x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
@@ -414,15 +414,15 @@ int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, 
     const double x36 = p[1]*x32;
     const double x42 = x32*x5;
     const double x43 = -p[1]*x31;
-    const double x96 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x97 = -p[1]*x1;
-    const double x98 = -p[1]*x0;
-    const double x99 = (1.0/2.0)*x33 + (1.0/2.0)*p[0]*qd[0] + (1.0/2.0)*x31*x97 + (1.0/2.0)*x32*x98 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
-    const double x100 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*x8 - 1.0/2.0*x31*x5;
+    const double x121 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
+    const double x122 = -p[1]*x1;
+    const double x123 = -p[1]*x0;
+    const double x124 = (1.0/2.0)*x33 + (1.0/2.0)*p[0]*qd[0] + (1.0/2.0)*x122*x31 + (1.0/2.0)*x123*x32 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
+    const double x125 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*x8 - 1.0/2.0*x31*x5;
     dT_dq[0] = 0;
-    dT_dq[1] = x96;
-    dT_dqd[0] = x99;
-    dT_dqd[1] = x100;
+    dT_dq[1] = x121;
+    dT_dqd[0] = x124;
+    dT_dqd[1] = x125;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;
@@ -436,34 +436,34 @@ int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real 
     }
     const double x5 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
-    const double x0 = cos(q[1]);
-    const double x1 = sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
+    const double x1 = fmugen_sin(q[1]);
     const double x10 = x0*x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
     const double x35 = p[1]*x31 - qd[1]*x5;
     const double x42 = x32*x5;
     const double x43 = -p[1]*x31;
-    const double x96 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x101 = -x31*x5;
-    const double x102 = -((1.0/2.0)*x35 + (1.0/2.0)*x43)*x31 - 1.0/2.0*qd[1]*x101;
-    const double x103 = (1.0/2.0)*qd[1]*x10 - 1.0/2.0*x0*x35 - 1.0/2.0*x0*x43;
-    const double x104 = -1.0/2.0*x42 - 1.0/2.0*x32*x5;
-    const double x105 = (1.0/2.0)*qd[1]*x10 - ((1.0/2.0)*x35 + (1.0/2.0)*x43)*x0;
+    const double x121 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
+    const double x126 = -x31*x5;
+    const double x127 = -((1.0/2.0)*x35 + (1.0/2.0)*x43)*x31 - 1.0/2.0*qd[1]*x126;
+    const double x128 = (1.0/2.0)*qd[1]*x10 - 1.0/2.0*x0*x35 - 1.0/2.0*x0*x43;
+    const double x129 = -1.0/2.0*x42 - 1.0/2.0*x32*x5;
+    const double x130 = (1.0/2.0)*qd[1]*x10 - ((1.0/2.0)*x35 + (1.0/2.0)*x43)*x0;
     phi[0] = 0;
-    phi[1] = x96;
+    phi[1] = x121;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;
-    dphi_dq[3] = x102;
+    dphi_dq[3] = x127;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
-    dphi_dqd[2] = x105;
-    dphi_dqd[3] = x104;
+    dphi_dqd[2] = x130;
+    dphi_dqd[3] = x129;
     dmom_dq[0] = 0;
-    dmom_dq[1] = x103;
+    dmom_dq[1] = x128;
     dmom_dq[2] = 0;
-    dmom_dq[3] = x104;
+    dmom_dq[3] = x129;
     return FMUGEN_OK;
 }
 
@@ -493,8 +493,8 @@ int pr_robot_frame_pose(const pr_robot_real *p, const pr_robot_real *q, int fram
         break;
     }
     case PR_ROBOT_FRAME_ARM: {
-        const double x0 = cos(q[1]);
-        const double x1 = sin(q[1]);
+        const double x0 = fmugen_cos(q[1]);
+        const double x1 = fmugen_sin(q[1]);
         R[0] = x1;
         R[1] = x0;
         R[2] = 0;
