@@ -51,8 +51,9 @@ def pivot_checks(dyn: Dynamics, printer: CPrinter) -> tuple[list[sp.Expr], list[
         return [], []
     zero = printer.doprint(sp.Float(0.0))
     tests = [f"!({printer.doprint(d)} > {zero}) || !isfinite({printer.doprint(d)})" for d in pivots]
-    lines = [("if (" if k == 0 else "    || ") + x + (") {" if k == len(tests) - 1 else "") for k, x in enumerate(tests)]
-    return pivots, [*lines, "    return FMUGEN_ERR_NOT_PD;", "}"]
+    # one line: a statement of control flow is one line of the body (codegen/split.py moves the
+    # values it reads in front of it)
+    return pivots, ["if (" + " || ".join(tests) + ") {", "    return FMUGEN_ERR_NOT_PD;", "}"]
 
 
 @dataclass(frozen=True)

@@ -194,8 +194,7 @@ int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
     const double x108 = -x1*x107;
     const double x110 = x108 + x77;
     const double x112 = (x110*x5 + x89)*x88;
-    if (!(x103 > 0.0) || !isfinite(x103)
-        || !(x8 > 0.0) || !isfinite(x8)) {
+    if (!(x103 > 0.0) || !isfinite(x103) || !(x8 > 0.0) || !isfinite(x8)) {
         return FMUGEN_ERR_NOT_PD;
     }
     qdd[0] = x107;
