@@ -92,21 +92,17 @@ def test_agrees_with_dopri5_forced_and_with_friction(fmu, fmi_version):
         assert np.max(np.abs(r["q[1]"] - ref["q[1]"])) > 0  # really another integrator
 
 
-@pytest.mark.parametrize("qd, message", [(1e150, "symplectic: Newton's method did not converge at t=0 (h=1)"),
-                                         (1e154, "qd[1] is NaN at t=0")])
-def test_a_failed_step_leaves_the_last_communication_point(tmp_path, monkeypatch, fmi_version, qd, message):
-    """Absurd speeds over one 1 s step: Newton's method fails (or overflows to NaN); the time,
-    q, qd and every other Real stay those before the step. On the 3-stage build: the default
-    2-stage one converges even there (to 1e154 rad/s, where the state itself overflows), and the
-    failure path is the same code for either."""
-    from fmugen.fmu.build import find_compiler
-
-    monkeypatch.setenv("CC", " ".join([*find_compiler(), "-DFMUGEN_GL_STAGES=3"]))
-    path = fmugen.build_fmu(dynamics("double_pendulum"), tmp_path / "double_pendulum.fmu", fmi_version=fmi_version)
+@pytest.mark.parametrize("u", [1e200, 1e300])
+def test_a_failed_step_leaves_the_last_communication_point(fmu, fmi_version, u):
+    """An absurd torque over one 1 s step: the stage velocities overflow and Newton's method
+    fails; the time, q, qd and every other Real stay those before the step. (Absurd start
+    speeds are no test: up to 1e154 rad/s, where T itself overflows, the step converges.)"""
+    message = "symplectic: Newton's method did not converge at t=0 (h=1)"
+    path = fmu("double_pendulum", fmi_version)
     inst = Instance(path)
     if inst.version == 2:
         inst.fmu.setupExperiment(startTime=0.0)
-    inst.set_reals({"solver.max_step": 1.0, "q[1]": 1.0, "qd[1]": qd})
+    inst.set_reals({"solver.max_step": 1.0, "q[1]": 1.0, "u[1]": u})
     (inst.fmu.setInteger if inst.version == 2 else inst.fmu.setInt64)([inst.vr["solver.integrator"]], [SYMPLECTIC])
     if inst.version == 2:
         inst.fmu.enterInitializationMode()
@@ -120,5 +116,5 @@ def test_a_failed_step_leaves_the_last_communication_point(tmp_path, monkeypatch
     after = inst.serialize(inst.get_state())  # (allowed in the Error state the failure left)
     assert after[OFF_TIME:OFF_HCARRY + 8] == before[OFF_TIME:OFF_HCARRY + 8]
     assert after[OFF_REAL:-8] == before[OFF_REAL:-8]
-    assert list(inst.get("q[1]", "qd[1]")) == [1.0, qd]
+    assert list(inst.get("q[1]", "qd[1]", "u[1]")) == [1.0, 0.0, u]
     inst.fmu.terminate(), inst.fmu.freeInstance()
