@@ -116,7 +116,9 @@ typedef struct {
     double stop_time;
     double h_carry; /* dopri5 step size carried between steps (0: choose) */
     double work[FMUGEN_INTEGRATOR_WORK_SIZE(NX)];
+#if FMUGEN_DERIVATIVES
     double symplectic_work[FMUGEN_SYMPLECTIC_WORK_SIZE]; /* scratch of fmugen_symplectic */
+#endif
 } fmugen_instance;
 
 /* ---- State machine (fmugen_instance.c) ----

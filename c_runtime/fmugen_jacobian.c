@@ -7,12 +7,16 @@
  * states q, qd and the inputs (u and the external force components); the
  * parameters are no knowns at run time. Any other value reference is an error
  * with a message. Nothing is allocated: the Jacobian blocks live on the stack.
- * Interface in fmugen_core.h. */
+ * An FMU built without exact derivatives (FMUGEN_DERIVATIVES 0: the generated
+ * derivative functions are not there) has only the stand-in at the end,
+ * which refuses every call with a message. Interface in fmugen_core.h. */
 #include <math.h>
 
 #include "fmugen_core.h"
 
 #define ERR FMUGEN_STATUS_ERROR
+
+#if FMUGEN_DERIVATIVES
 
 typedef struct {
     double dqdd_dq[NQ * NQ];
@@ -189,3 +193,20 @@ fmugen_status fmugen_partial_derivatives(fmugen_instance *inst, const char *func
     }
     return FMUGEN_STATUS_OK;
 }
+
+#else /* !FMUGEN_DERIVATIVES */
+
+fmugen_status fmugen_partial_derivatives(fmugen_instance *inst, const char *func, int adjoint,
+                                         const unsigned int unknown[], size_t nu,
+                                         const unsigned int known[], size_t nk,
+                                         const double seed[], double sensitivity[])
+{
+    (void)adjoint, (void)unknown, (void)nu, (void)known, (void)nk, (void)seed, (void)sensitivity;
+    fmugen_log_error(inst, ERR,
+                     "%s: this FMU was built without exact derivatives (rebuild with "
+                     "--derivatives)",
+                     func);
+    return ERR;
+}
+
+#endif /* FMUGEN_DERIVATIVES */

@@ -53,7 +53,7 @@ fmugen_status fmugen_check_solver_settings(const fmugen_instance *inst)
     }
     if (!fmugen_integrator_known(inst->integrator)) {
         fmugen_log_error(inst, ERR, "solver.integrator must be " FMUGEN_INTEGRATOR_CHOICES
-                         ", is %d", inst->integrator);
+                         ", is %d" FMUGEN_INTEGRATORS_LEFT_OUT, inst->integrator);
         return ERR;
     }
     return FMUGEN_STATUS_OK;
@@ -188,9 +188,11 @@ fmugen_status fmugen_do_step(fmugen_instance *inst, const char *func, double t, 
     } else if (inst->integrator == FMUGEN_INTEGRATOR_RK4) {
         rc = fmugen_rk4(fmugen_rhs, inst, NX, 0.0, t1 - t0, x, inst->r[FMUGEN_SLOT_MAX_STEP],
                         FMUGEN_MAX_STEPS_PER_CALL, inst->work, &st);
+#if FMUGEN_DERIVATIVES
     } else if (inst->integrator == FMUGEN_INTEGRATOR_SYMPLECTIC) {
         rc = fmugen_symplectic(inst, 0.0, t1 - t0, x, inst->r[FMUGEN_SLOT_MAX_STEP],
                                FMUGEN_MAX_STEPS_PER_CALL, inst->symplectic_work, &st);
+#endif
     } else {
         fmugen_log_error(inst, ERR, "%s: invalid solver.integrator %d", func, inst->integrator);
         inst->state = ST_ERROR;

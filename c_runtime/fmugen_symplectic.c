@@ -40,11 +40,15 @@
  * No dynamic memory: the s n x s n Jacobian and the n x n stage matrices are
  * the instance's symplectic workspace (FMUGEN_SYMPLECTIC_WORK_SIZE doubles,
  * allocated with the instance), so the stack holds only O(s n) doubles for
- * any model size. Interface in fmugen_core.h. */
+ * any model size. Without the generated derivative functions
+ * (FMUGEN_DERIVATIVES 0) the file is empty: the Enumeration leaves the
+ * integrator out. Interface in fmugen_core.h. */
 #include <math.h>
 #include <string.h>
 
 #include "fmugen_core.h"
+
+#if FMUGEN_DERIVATIVES
 
 #define FMUGEN_NEWTON_MAX_ITER 50
 #define FMUGEN_NEWTON_RTOL 1e-12
@@ -389,3 +393,5 @@ int fmugen_symplectic(const fmugen_instance *inst, double t0, double t1, double 
     st->h_min = st->h_max = h;
     return FMUGEN_INTEG_OK;
 }
+
+#endif /* FMUGEN_DERIVATIVES */

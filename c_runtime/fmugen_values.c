@@ -179,7 +179,7 @@ fmugen_status fmugen_set_enum(fmugen_instance *inst, const char *func, unsigned 
     }
     if (!fmugen_integrator_known(value)) {
         fmugen_log_error(inst, ERR, "%s: solver.integrator must be " FMUGEN_INTEGRATOR_CHOICES
-                         ", got %lld", func, value);
+                         ", got %lld" FMUGEN_INTEGRATORS_LEFT_OUT, func, value);
         return ERR;
     }
     return FMUGEN_STATUS_OK;

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from ._version import __version__
 from .derive import Dynamics, check_mass_matrix, derive
-from .errors import BuildError, DerivationError, FmugenError, FmugenWarning, ModelError
+from .errors import BuildError, DerivationError, FmugenError, FmugenNote, FmugenWarning, ModelError
 from .model import Model, load_model
 from .pipeline import build_fmu, compile_library, write_c
 from .simulate import Summary, simulate
@@ -24,6 +24,7 @@ __all__ = [
     "DerivationError",
     "Dynamics",
     "FmugenError",
+    "FmugenNote",
     "FmugenWarning",
     "Model",
     "ModelError",

@@ -3,7 +3,8 @@
 
 Input: command-line arguments. Output: files written by the library and an exit code that is
 non-zero on any problem (with one line on stderr naming it; nothing when stdout is closed); each
-warning is one line on stderr, ``fmugen: warning: <file>: <field>: <reason>``.
+warning is one line on stderr, ``fmugen: warning: <file>: <field>: <reason>``, each note
+(a default chosen for the user) one line ``fmugen: note: ...``.
 """
 from __future__ import annotations
 
@@ -82,6 +83,9 @@ def _parser() -> argparse.ArgumentParser:
                             "aarch64-linux (FMI 3 only); default x86_64-linux")
     build.add_argument("--fmi-version", type=int, choices=(2, 3), default=2,
                        help="FMI 2.0 or 3.0, both with model exchange and co-simulation (default 2)")
+    build.add_argument("--derivatives", action=argparse.BooleanOptionalAction, default=None,
+                       help="include exact derivatives (directional and adjoint derivatives, the symplectic "
+                            "integrator); default: for models of at most 12 coordinates")
     c = sub.add_parser("c", help="write the standalone C library of a model")
     _model_arguments(c)
     c.add_argument("-o", "--output", type=Path, required=True, help="output folder")
@@ -105,11 +109,14 @@ def _parser() -> argparse.ArgumentParser:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
-    """fmugen's warnings as ``fmugen: warning: ...`` lines on stderr, others as Python shows them."""
-    from .errors import FmugenWarning
+    """fmugen's warnings as ``fmugen: warning: ...`` lines on stderr, its notes as ``fmugen: note:
+    ...``, others as Python shows them."""
+    from .errors import FmugenNote, FmugenWarning
 
     if issubclass(category, FmugenWarning):
         print(f"fmugen: warning: {message}", file=sys.stderr)
+    elif issubclass(category, FmugenNote):
+        print(f"fmugen: note: {message}", file=sys.stderr)
     else:
         sys.stderr.write(warnings.formatwarning(message, category, filename, lineno, line))
 
@@ -145,11 +152,12 @@ def _info(dyn) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit code."""
-    from .errors import FmugenWarning
+    from .errors import FmugenNote, FmugenWarning
 
     args = _parser().parse_args(argv)
     with warnings.catch_warnings():
         warnings.simplefilter("always", FmugenWarning)
+        warnings.simplefilter("always", FmugenNote)
         warnings.showwarning = _show_warning
         return _run(args)
 
@@ -176,7 +184,8 @@ def _run(args: argparse.Namespace) -> int:
         elif args.command == "build":
             out = args.output or Path(f"{dyn.name}.fmu")
             platforms = tuple(p.strip() for p in args.platforms.split(",") if p.strip())
-            print(build_fmu(dyn, out, platforms=platforms, fmi_version=args.fmi_version))
+            print(build_fmu(dyn, out, platforms=platforms, fmi_version=args.fmi_version,
+                            derivatives=args.derivatives))
         elif args.command == "c":
             before = set(args.output.iterdir()) if args.output.is_dir() else set()
             written = write_c(dyn, args.output, precision=args.precision)

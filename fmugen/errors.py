@@ -52,3 +52,8 @@ class BuildError(FmugenError):
 class FmugenWarning(UserWarning):
     """Something fmugen accepted but finds odd (a link's inertia that is not positive
     semi-definite, a tag that means nothing); the CLI prints each as one line on stderr."""
+
+
+class FmugenNote(UserWarning):
+    """Something fmugen chose for the user that they may want otherwise (an FMU of a large model
+    without exact derivatives); the CLI prints each as one line ``fmugen: note: ...`` on stderr."""

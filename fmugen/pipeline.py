@@ -81,7 +81,8 @@ def write_c(model_or_dynamics: ModelLike, directory: str | Path,
 
 
 def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[str, ...] = ("x86_64-linux",),
-              fixed_parameters: bool | None = None, fmi_version: int = 2, check: bool = True) -> Path:
+              fixed_parameters: bool | None = None, fmi_version: int = 2, check: bool = True,
+              derivatives: bool | None = None) -> Path:
     """Build an FMI 2.0 or 3.0 FMU with model exchange and co-simulation.
 
     Parameters
@@ -102,6 +103,13 @@ def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[s
         2 (FMI 2.0, the default) or 3 (FMI 3.0); both carry model exchange and co-simulation.
     check
         As in :func:`write_c`.
+    derivatives
+        Include exact derivatives (fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative,
+        fmi3GetAdjointDerivative and the symplectic integrator); without them those functions
+        return an error and the integrator is not offered. ``None`` (default): include them for
+        a model of at most 12 coordinates
+        (:data:`~fmugen.fmu.package.DERIVATIVES_MAX_COORDINATES`), and say so in a
+        :class:`~fmugen.errors.FmugenNote` when they are left out.
 
     Returns
     -------
@@ -109,7 +117,7 @@ def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[s
         ``path``.
     """
     return _build_fmu(checked(as_dynamics(model_or_dynamics, fixed_parameters), check), path,
-                      tuple(platforms), fmi_version)
+                      tuple(platforms), fmi_version, derivatives)
 
 
 def compile_library(model_or_dynamics: ModelLike, directory: str | Path,

@@ -13,7 +13,7 @@ from xml.sax.saxutils import quoteattr
 from ..derive import Dynamics
 from ..model.units import parse_unit
 from ..resources import render
-from .variables import INTEGRATORS, LOG_CATEGORIES, SOLVER_RANGES, Variable, dependencies, slots
+from .variables import INTEGRATORS, LOG_CATEGORIES, integrators, SOLVER_RANGES, Variable, dependencies, slots
 
 #: The generated header that gives the runtime its model (see templates/model_config.h.j2).
 CONFIG_HEADER = "fmugen_model_config.h"
@@ -42,8 +42,13 @@ def time_reference(table: tuple[Variable, ...]) -> int:
     return len(table)
 
 
-def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str) -> str:
-    """The generated ``fmugen_model_config.h``: value references, slots and start values."""
+def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivatives: bool = True) -> str:
+    """The generated ``fmugen_model_config.h``: value references, slots and start values.
+
+    ``derivatives`` says whether the FMU has the generated derivative functions
+    (``FMUGEN_DERIVATIVES``); without them the integrators that need them are left out, and
+    :func:`left_out` says why in the runtime's messages.
+    """
 
     def settable(v: Variable) -> str:  # the phases in which the FMI tables let v be set
         return " | ".join(["FMUGEN_SET_INIT"] * (v.start is not None)
@@ -63,14 +68,26 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str) -> str:
         n_params=len(dyn.parameters),
         n_inputs=dyn.dof + len(dyn.inputs),
         slots=list(slots(table).items()),
-        integrators=[dict(name=n, value=v, description=d) for n, v, d in INTEGRATORS],
+        derivatives=derivatives,
+        integrators=[i._asdict() for i in integrators(derivatives)],
+        left_out=left_out(derivatives),
         solver_ranges=[(key.upper(), _number(lo), _number(hi)) for key, (lo, hi) in SOLVER_RANGES.items()],
-        default_integrator=INTEGRATORS[0][1],
+        default_integrator=INTEGRATORS[0].value,
         integrator_settable=settable(next(v for v in table if v.declared_type == "Integrator")),
         log_categories=[dict(name=n, kind=k, description=d) for n, k, d in LOG_CATEGORIES],
         variables=table,
         reals=reals,
     )
+
+
+def left_out(derivatives: bool) -> str:
+    """What a refused ``solver.integrator`` message adds about the integrators an FMU without
+    exact derivatives leaves out (empty with them)."""
+    missing = [f"{i.value} ({i.name})" for i in INTEGRATORS if i not in integrators(derivatives)]
+    if not missing:
+        return ""
+    return (f"; {', '.join(missing)} needs the exact derivatives this FMU was built without "
+            "(rebuild with --derivatives)")
 
 
 def _units(table: tuple[Variable, ...], extra: tuple[str, ...] = ()) -> list[dict]:
@@ -127,11 +144,13 @@ def _structure(table: tuple[Variable, ...], fmi_version: int) -> dict[str, list[
 
 
 def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, source_files: list[str],
-                      fmi_version: int = 2) -> str:
+                      fmi_version: int = 2, derivatives: bool = True) -> str:
     """The text of ``modelDescription.xml`` for FMI 2.0 or FMI 3.0.
 
     FMI 3 gets the same variables with the same names, units, descriptions and value
-    references (Reals as ``Float64``), plus the independent variable :data:`TIME`.
+    references (Reals as ``Float64``), plus the independent variable :data:`TIME`. Without
+    ``derivatives`` the FMU provides no directional (or adjoint) derivatives and its
+    Enumeration ``Integrator`` leaves out the integrators that need them.
     """
     if fmi_version not in FMI_VERSIONS:
         raise ValueError(f"unknown FMI version {fmi_version!r} (expected 2 or 3)")
@@ -155,8 +174,8 @@ def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, sou
         description=quoteattr(dyn.model.description or dyn.name),
         source_files=source_files,
         units=_units(table, ("s",) if fmi_version == 3 else ()),
-        integrators=[dict(name=n, value=v, description=d) for n, v, d in INTEGRATORS],
-        solver_ranges=[(key.upper(), _number(lo), _number(hi)) for key, (lo, hi) in SOLVER_RANGES.items()],
+        provides_derivatives="true" if derivatives else "false",
+        integrators=[i._asdict() for i in integrators(derivatives)],
         log_categories=[dict(name=n, description=d) for n, _, d in LOG_CATEGORIES],
         variables=variables,
         experiment=default_experiment(dyn),

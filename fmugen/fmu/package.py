@@ -1,20 +1,22 @@
 """FMU packaging: the archive's members, its instantiation token, the zip written atomically.
 
-Input: :class:`~fmugen.derive.Dynamics`, the FMI version and the platforms. Output: an FMI 2.0
-or 3.0 FMU for model exchange and co-simulation (``modelDescription.xml``,
-``binaries/<platform>/``, ``sources/``, and for FMI 3 ``sources/buildDescription.xml``).
+Input: :class:`~fmugen.derive.Dynamics`, the FMI version, the platforms and whether to include
+exact derivatives. Output: an FMI 2.0 or 3.0 FMU for model exchange and co-simulation
+(``modelDescription.xml``, ``binaries/<platform>/``, ``sources/``, and for FMI 3
+``sources/buildDescription.xml``).
 """
 from __future__ import annotations
 
 import hashlib
 import tempfile
 import uuid
+import warnings
 import zipfile
 from pathlib import Path
 
 from ..codegen import CConfig, c_files
 from ..derive import Dynamics
-from ..errors import BuildError
+from ..errors import BuildError, FmugenNote
 from ..files import write_atomic
 from ..resources import runtime_dir
 from .build import compile_shared, compiler_for, platform
@@ -22,9 +24,38 @@ from .description import CONFIG_HEADER, FMI_VERSIONS, build_description, config_
 from .variables import variable_table
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
-#: The generated C an FMU carries: the dynamics and their derivatives (directional derivatives,
-#: the symplectic integrator's Newton step and its second derivatives), never the regressors.
-FMU_CODE = CConfig(regressor=False, lagrangian_derivatives=True)
+#: An FMU includes its exact derivatives by default up to this many coordinates. Their
+#: generated code grows as n^3 (the dynamics' as n^2 to n^3 with a far smaller constant): a
+#: spatial chain builds (`fmugen build`, CPU) in 36 s with them at N = 10 against 4 s without,
+#: and N = 15 already takes over a minute (bench/scaling.py, bench/RESULTS.md); the 7-axis arms
+#: and the 12-joint quadrupeds stay well within a few seconds' budget.
+DERIVATIVES_MAX_COORDINATES = 12
+
+
+def fmu_code(derivatives: bool = True) -> CConfig:
+    """The generated C an FMU carries: the dynamics and, with ``derivatives``, their derivatives
+    (directional derivatives, the symplectic integrator's Newton step and its second
+    derivatives); never the regressors."""
+    return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives)
+
+
+#: The generated C of an FMU with exact derivatives.
+FMU_CODE = fmu_code(True)
+
+
+def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
+    """Whether an FMU of ``dyn`` includes exact derivatives: ``derivatives`` if given, else
+    whether the model has at most :data:`DERIVATIVES_MAX_COORDINATES` coordinates. Leaving them
+    out by default is said in a :class:`~fmugen.errors.FmugenNote`."""
+    if derivatives is not None:
+        return bool(derivatives)
+    if dyn.dof <= DERIVATIVES_MAX_COORDINATES:
+        return True
+    warnings.warn(f"{dyn.name}: {dyn.dof} coordinates: the FMU leaves out exact derivatives (directional and "
+                  f"adjoint derivatives, the symplectic integrator: more than {DERIVATIVES_MAX_COORDINATES} "
+                  "coordinates make them slow to generate and compile); --derivatives includes them",
+                  FmugenNote, stacklevel=3)
+    return False
 
 
 def runtime_files(fmi_version: int) -> dict[str, str]:
@@ -41,13 +72,15 @@ def runtime_files(fmi_version: int) -> dict[str, str]:
 
 
 def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
-                 fmi_version: int = 2, dyn_files: dict[str, str] | None = None) -> dict[str, bytes]:
+                 fmi_version: int = 2, dyn_files: dict[str, str] | None = None,
+                 derivatives: bool = True) -> dict[str, bytes]:
     """Every member of the FMU archive, with a binary for each of ``platforms``.
 
     The instantiation token is a UUID made from a SHA-256 of all generated text, so the same
     model always gives the same token and any change of the model gives another. ``dyn_files``
-    is the model's generated C if it has been made already (``c_files(dyn, FMU_CODE)[1]``), so
-    that a caller who times or inspects it does not generate it twice.
+    is the model's generated C if it has been made already (``c_files(dyn,
+    fmu_code(derivatives))[1]``), so that a caller who times or inspects it does not generate it
+    twice. ``derivatives``: whether the FMU has exact derivatives (see :func:`build_fmu`).
     """
     if fmi_version not in FMI_VERSIONS:
         raise BuildError(f"unknown FMI version {fmi_version!r} (expected 2 or 3)")
@@ -58,16 +91,17 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
     compilers = [compiler_for(t) for t in targets]  # fail before any work if one is missing
     table = variable_table(dyn)
     if dyn_files is None:
-        _, dyn_files = c_files(dyn, FMU_CODE)
+        _, dyn_files = c_files(dyn, fmu_code(derivatives))
     sources = {**runtime_files(fmi_version), **dyn_files}
     source_list = sorted(k for k in {**sources, CONFIG_HEADER: ""} if k.endswith(".c"))
-    draft = model_description(dyn, table, "", source_list, fmi_version) + config_header(dyn, table, "")
+    draft = (model_description(dyn, table, "", source_list, fmi_version, derivatives)
+             + config_header(dyn, table, "", derivatives))
     digest = hashlib.sha256(
         (draft + "".join(sources[k] for k in sorted(sources))).encode("utf-8")
     ).digest()
     guid = "{" + str(uuid.UUID(bytes=digest[:16], version=5)) + "}"
-    sources[CONFIG_HEADER] = config_header(dyn, table, guid)
-    xml = model_description(dyn, table, guid, source_list, fmi_version)
+    sources[CONFIG_HEADER] = config_header(dyn, table, guid, derivatives)
+    xml = model_description(dyn, table, guid, source_list, fmi_version, derivatives)
     if fmi_version == 3:
         sources["buildDescription.xml"] = build_description(dyn, source_list)
 
@@ -87,7 +121,7 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
 
 
 def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x86_64-linux",),
-              fmi_version: int = 2) -> Path:
+              fmi_version: int = 2, derivatives: bool | None = None) -> Path:
     """Build an FMI 2.0 or 3.0 FMU (model exchange and co-simulation) of a derived model.
 
     Parameters
@@ -103,6 +137,12 @@ def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x8
         FMI 3 only, ``aarch64-linux`` (gcc-aarch64-linux-gnu).
     fmi_version
         2 (FMI 2.0, the default) or 3 (FMI 3.0); both carry model exchange and co-simulation.
+    derivatives
+        Include exact derivatives: fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative
+        and fmi3GetAdjointDerivative, and the symplectic integrator (``solver.integrator = 3``).
+        Without them those functions return an error and the integrator is not offered.
+        ``None`` (the default): include them for models of at most
+        :data:`DERIVATIVES_MAX_COORDINATES` coordinates (:func:`fmu_derivatives`).
 
     Returns
     -------
@@ -114,7 +154,7 @@ def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x8
         raise BuildError(f"{path}: an FMU file name must end in .fmu")
     if not path.parent.is_dir():
         raise BuildError(f"{path}: the folder {path.parent} does not exist")
-    contents = fmu_contents(dyn, tuple(platforms), fmi_version)
+    contents = fmu_contents(dyn, tuple(platforms), fmi_version, derivatives=fmu_derivatives(dyn, derivatives))
 
     def write(fh) -> None:
         with zipfile.ZipFile(fh, "w") as archive:

@@ -6,7 +6,7 @@ reference order: ``q``, ``qd``, ``u``, the parameters, ``T``, ``U``, ``E``, then
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 from ..derive import Dynamics
 from ..model import Coordinate, Limits
@@ -18,13 +18,41 @@ Variability = Literal["constant", "fixed", "tunable", "discrete", "continuous"]
 Initial = Literal["exact", "approx", "calculated"]
 Role = Literal["STATE", "INPUT", "TUNABLE", "FIXED", "OUTPUT", "DERIVATIVE"]
 
-#: Integrators of fmi2DoStep: the Enumeration ``Integrator`` (name, value, description).
+
+class Integrator(NamedTuple):
+    """An item of the Enumeration ``Integrator`` (``solver.integrator``).
+
+    Attributes
+    ----------
+    name, value, description
+        The item's name, value and description in modelDescription.xml.
+    derivatives
+        Whether it needs the generated derivative functions: an FMU built without exact
+        derivatives leaves it out (:func:`integrators`).
+    """
+
+    name: str
+    value: int
+    description: str
+    derivatives: bool = False
+
+
+#: Integrators of fmi2DoStep / fmi3DoStep: the items of the Enumeration ``Integrator``.
 INTEGRATORS = (
-    ("dopri5", 1, "adaptive Dormand-Prince 5(4) with solver.rtol and solver.atol"),
-    ("rk4", 2, "classic Runge-Kutta 4 with internal steps of at most solver.max_step"),
-    ("symplectic", 3, "2-stage Gauss-Legendre collocation on (q, p = M qd), order 4 (symplectic, bounded energy "
-     "error) with fixed steps of at most solver.max_step, Newton's method with the exact Jacobian"),
+    Integrator("dopri5", 1, "adaptive Dormand-Prince 5(4) with solver.rtol and solver.atol"),
+    Integrator("rk4", 2, "classic Runge-Kutta 4 with internal steps of at most solver.max_step"),
+    Integrator("symplectic", 3, "2-stage Gauss-Legendre collocation on (q, p = M qd), order 4 (symplectic, bounded "
+               "energy error) with fixed steps of at most solver.max_step, Newton's method with the exact Jacobian",
+               derivatives=True),
 )
+
+
+def integrators(derivatives: bool = True) -> tuple[Integrator, ...]:
+    """The items of :data:`INTEGRATORS` an FMU with (``derivatives``) or without exact
+    derivatives offers: without them, those that need them are left out."""
+    return tuple(i for i in INTEGRATORS if derivatives or not i.derivatives)
+
+
 #: Log categories of fmi2SetDebugLogging and <LogCategories> (name, kind, description). The
 #: kind names the runtime's message class (FMUGEN_LOG_<kind> in the generated config); ALL
 #: switches every other category.
@@ -165,7 +193,7 @@ def variable_table(dyn: Dynamics) -> tuple[Variable, ...]:
     solver("atol", SOLVER_DEFAULTS["atol"], None, "absolute tolerance of the dopri5 integrator")
     solver("max_step", SOLVER_DEFAULTS["max_step"], "s",
            "largest internal step of the integrators (rk4 and symplectic step at most this long, dopri5 never longer)")
-    add("solver.integrator", "Enumeration", "parameter", "fixed", "exact", INTEGRATORS[0][1], None,
+    add("solver.integrator", "Enumeration", "parameter", "fixed", "exact", INTEGRATORS[0].value, None,
         "integrator inside fmi2DoStep", "FIXED", declared_type="Integrator")
     return tuple(rows)
 
