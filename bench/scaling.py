@@ -1,6 +1,6 @@
 """Growth of derive time and operation counts with the size of a spatial N-link chain.
 
-Usage: ``python bench/scaling.py [--ns 2,4,...,30] [--runs 1] [--code fmu|dynamics]``, or
+Usage: ``python bench/scaling.py [--ns 2,4,...,30] [--runs 1] [--code build|derivatives|dynamics]``, or
 ``--one N`` / ``--one g1`` (the G1 humanoid with hands, 43 joints) for one JSON line. The chain (bench/chain.py) has
 revolute joints with alternating twists (non-parallel axes) and full inertias, every inertial
 parameter symbolic. For each N: CPU seconds of load, derive, emit and compile as ``fmugen build``
@@ -31,14 +31,24 @@ FUNCTIONS = (("M", "mass_matrix"), ("S", "coriolis_matrix"), ("g", "gravity"), (
              ("FD", "forward_dynamics"))
 
 
-def measure(name: str, code: str = "fmu") -> dict:
+#: What ``--code`` builds: the FMU as ``fmugen build`` makes it by default (exact derivatives up
+#: to 12 coordinates), the FMU with or without its exact derivatives whatever the size, or the
+#: dynamics functions alone as a library.
+CODES = ("build", "derivatives", "no-derivatives", "dynamics")
+
+
+def measure(name: str, code: str = "build") -> dict:
     """One run for a model (``chain<N>`` or ``g1``) as ``fmugen build`` does it: CPU seconds of
     load, derive, emit (the FMU's C, once), package (``fmu_contents`` on that C less its compiler
     processes: the XML, the files) and compile (the compiler processes, in parallel), peak RSS of
     this process and of the largest compiler process, op counts.
 
-    ``code="dynamics"`` measures the dynamics functions only (no derivative functions: the FMU
-    before issue 10), compiled as a library instead of an FMU, to compare with earlier figures.
+    ``code="build"`` makes the FMU as ``fmugen build`` does by default (with its exact derivatives
+    for at most 12 coordinates, :func:`fmugen.fmu.package.fmu_derivatives`), ``"derivatives"``
+    always with them (every FMU from issue 10 to the derivatives option), ``"no-derivatives"``
+    never (``fmugen build --no-derivatives``), ``"dynamics"`` the
+    dynamics functions only (no derivative functions: the FMU before issue 10), compiled as a
+    library instead of an FMU, to compare with earlier figures.
     """
     import resource
     import tempfile
@@ -48,7 +58,7 @@ def measure(name: str, code: str = "fmu") -> dict:
     from fmugen.codegen.c import sources
     from fmugen.files import write_files
     from fmugen.fmu.build import compile_shared
-    from fmugen.fmu.package import FMU_CODE, fmu_contents
+    from fmugen.fmu.package import fmu_code, fmu_contents, fmu_derivatives
 
     def children() -> float:
         r = resource.getrusage(resource.RUSAGE_CHILDREN)
@@ -59,11 +69,13 @@ def measure(name: str, code: str = "fmu") -> dict:
     t1 = time.process_time()
     dyn = fmugen.derive(model)
     t2 = time.process_time()
-    generated, files = c_files(dyn, FMU_CODE if code == "fmu" else CConfig(derivatives=False, regressor=False))
+    derivatives = code == "derivatives" or (code == "build" and fmu_derivatives(dyn))
+    generated, files = c_files(dyn, fmu_code(derivatives) if code != "dynamics"
+                               else CConfig(derivatives=False, regressor=False))
     t3 = time.process_time()
     c0, w0 = children(), time.perf_counter()
-    if code == "fmu":
-        fmu_contents(dyn, dyn_files=files)
+    if code != "dynamics":
+        fmu_contents(dyn, dyn_files=files, derivatives=derivatives)
     else:
         with tempfile.TemporaryDirectory() as tmp:
             write_files(files, tmp)
@@ -77,7 +89,7 @@ def measure(name: str, code: str = "fmu") -> dict:
             "cc_rss": resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss / 1024, "ops": ops,
             "total_ops": total_ops, "largest": [largest, generated.operations[largest]["adds"]
                                                 + generated.operations[largest]["muls"]],
-            "c_files": sum(1 for f in files if f.endswith(".c")), "dof": dyn.dof}
+            "c_files": sum(1 for f in files if f.endswith(".c")), "dof": dyn.dof, "derivatives": derivatives}
 
 
 def exponent(ns, ys) -> float:
@@ -89,8 +101,9 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--ns", default="2,4,6,8,10,12,15,20,25,30", help="comma-separated chain lengths")
     parser.add_argument("--runs", type=int, default=1)
-    parser.add_argument("--code", choices=("fmu", "dynamics"), default="fmu",
-                        help="the FMU's C (default) or the dynamics functions only (no derivatives)")
+    parser.add_argument("--code", choices=CODES, default="build",
+                        help="the FMU as fmugen build makes it by default (default), the FMU with or without its "
+                             "exact derivatives whatever the size, or the dynamics functions only as a library")
     parser.add_argument("--one", help="one model: N (the N-link chain) or g1; prints JSON")
     args = parser.parse_args(argv)
     if args.one:
@@ -125,8 +138,11 @@ def main(argv: list[str] | None = None) -> int:
     body = "\n\n".join([
         "## Scaling with the chain length (bench/scaling.py)",
         f"Machine: {results.machine()}. Spatial N-link chain, symbolic inertial parameters, "
-        + ("built as `fmugen build` does it (the FMU's C: dynamics and derivative functions)" if args.code == "fmu"
-           else "the dynamics functions alone (no derivative functions), compiled as a library")
+        + {"build": "built as `fmugen build` does it by default (the FMU's C: the dynamics, and their derivative "
+                    "functions up to 12 coordinates)",
+           "derivatives": "built as an FMU with its exact derivatives (`fmugen build --derivatives`)",
+           "no-derivatives": "built as an FMU without exact derivatives (`fmugen build --no-derivatives`)",
+           "dynamics": "the dynamics functions alone (no derivative functions), compiled as a library"}[args.code]
         + f". CPU seconds (median of {args.runs} run(s), fresh process each): load (TOML reader), derive, "
         "emit (the C text, once), package (`fmu_contents` on it less the compiler: XML, files), compile "
         "(gcc -O2 processes, the C "

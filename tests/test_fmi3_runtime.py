@@ -322,7 +322,7 @@ def test_config_and_xml_take_log_categories_and_integrators_from_one_list(fmu):
     assert re.findall(r'<Category name="([^"]+)"', xml) == names
     assert re.findall(r'\{"(log\w+)", ', header) == names
     assert [(n, int(v)) for n, v in re.findall(r'<Item name="(\w+)" value="(\d+)"', xml)] == \
-        [(n, v) for n, v, _ in INTEGRATORS]
+        [(i.name, i.value) for i in INTEGRATORS]
     assert '#define FMUGEN_INTEGRATOR_CHOICES "1 (dopri5), 2 (rk4) or 3 (symplectic)"' in header
     # the phases in which a Real may be set follow its causality and variability
     settable = dict(re.findall(r'\{"([^"]+)", FMUGEN_ROLE_\w+, [^,]+, ([^}]+)\}', header))

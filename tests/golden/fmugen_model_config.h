@@ -11,6 +11,9 @@
 #define FMUGEN_NQ 2
 #define FMUGEN_NP 6
 #define FMUGEN_NU 2 /* inputs: u[1..NQ], then the external force components */
+/* 1: the generated derivative functions are there (directional and adjoint derivatives, the
+ * symplectic integrator); 0: the FMU was built without them (fmugen build --no-derivatives) */
+#define FMUGEN_DERIVATIVES 1
 
 /* slots of the instance's real array; the value reference of a Real is its slot */
 #define FMUGEN_SLOT_Q 0
@@ -44,6 +47,8 @@
 #define FMUGEN_SETTABLE_INTEGRATOR (FMUGEN_SET_INIT)
 #define FMUGEN_N_INTEGRATORS 3
 #define FMUGEN_INTEGRATOR_CHOICES "1 (dopri5), 2 (rk4) or 3 (symplectic)"
+/* appended to a refusal of solver.integrator: the items this FMU leaves out, and why */
+#define FMUGEN_INTEGRATORS_LEFT_OUT ""
 static const fmugen_enum_item FMUGEN_INTEGRATORS[FMUGEN_N_INTEGRATORS] = {
     {"dopri5", 1, "adaptive Dormand-Prince 5(4) with solver.rtol and solver.atol"},
     {"rk4", 2, "classic Runge-Kutta 4 with internal steps of at most solver.max_step"},
@@ -70,9 +75,9 @@ static const fmugen_log_category FMUGEN_LOG_CATEGORIES[FMUGEN_N_LOG_CATEGORIES] 
 
 #define FMUGEN_FORWARD_DYNAMICS pr_robot_forward_dynamics
 #define FMUGEN_ENERGY pr_robot_energy
+#define FMUGEN_MASS_MATRIX pr_robot_mass_matrix
 #define FMUGEN_FORWARD_DYNAMICS_DERIVATIVES pr_robot_forward_dynamics_derivatives
 #define FMUGEN_ENERGY_DERIVATIVES pr_robot_energy_derivatives
-#define FMUGEN_MASS_MATRIX pr_robot_mass_matrix
 /* (p, q, qd, u, phi, dphi_dq, dphi_dqd, dmom_dq): u holds all FMUGEN_NU inputs */
 #define FMUGEN_LAGRANGIAN_DERIVATIVES(p, q, qd, u, phi, a, b, c) ((void)(u), pr_robot_lagrangian_derivatives(p, q, qd, phi, a, b, c))
 
