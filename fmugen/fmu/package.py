@@ -24,11 +24,12 @@ from .description import CONFIG_HEADER, FMI_VERSIONS, build_description, config_
 from .variables import variable_table
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
-#: An FMU includes its exact derivatives by default up to this many coordinates. Their
-#: generated code grows as n^3 (the dynamics' as n^2 to n^3 with a far smaller constant): a
-#: spatial chain builds (`fmugen build`, CPU) in 36 s with them at N = 10 against 4 s without,
-#: and N = 15 already takes over a minute (bench/scaling.py, bench/RESULTS.md); the 7-axis arms
-#: and the 12-joint quadrupeds stay well within a few seconds' budget.
+#: An FMU includes its exact derivatives by default up to this many coordinates. Their generated
+#: code grows as n^3 and soon dominates the build: `fmugen build` of a spatial chain (CPU, with /
+#: without them; bench/scaling.py, bench/RESULTS.md) takes 32 / 4.8 s at N = 10, 46 / 5.9 s at
+#: N = 12 and 81 / 7.8 s at N = 15, the 43-joint G1 384 / 30 s. Twelve keeps them for the arms
+#: and the 12-joint quadrupeds, whose short legs make them cheap (the Go1: 10.6 / 4.1 s); a
+#: 12-link serial chain is the worst case at that size.
 DERIVATIVES_MAX_COORDINATES = 12
 
 
