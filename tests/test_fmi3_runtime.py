@@ -23,7 +23,7 @@ from fmi_helpers import Instance
 from fmugen.fmu.build import find_compiler
 from fmugen.codegen import c_files
 from fmugen.fmu.description import CONFIG_HEADER, config_header
-from fmugen.fmu.package import FMU_CODE, runtime_files
+from fmugen.fmu.package import fmu_code, runtime_files
 from fmugen.fmu.variables import variable_table
 
 MODEL = "double_pendulum"
@@ -35,12 +35,13 @@ LOGGER = C.CFUNCTYPE(None, C.c_void_p, C.c_int, C.c_char_p, C.c_char_p)
 VRS = C.POINTER(C.c_uint32)
 
 
-def sources(name: str, fmi_version: int, folder: Path) -> list[Path]:
-    """Write the runtime of ``fmi_version`` and the model's generated files into ``folder``."""
+def sources(name: str, fmi_version: int, folder: Path, derivatives: bool = True) -> list[Path]:
+    """Write the runtime of ``fmi_version`` and the model's generated files (with or without
+    exact derivatives) into ``folder``."""
     dyn = dynamics(name)
-    _, dyn_files = c_files(dyn, FMU_CODE)
+    _, dyn_files = c_files(dyn, fmu_code(derivatives))
     files = {**runtime_files(fmi_version), **dyn_files,
-             CONFIG_HEADER: config_header(dyn, variable_table(dyn), TOKEN)}
+             CONFIG_HEADER: config_header(dyn, variable_table(dyn), TOKEN, derivatives)}
     for fname, text in files.items():
         (folder / fname).write_text(text)
     return sorted(folder / f for f in files if f.endswith(".c"))
@@ -339,9 +340,10 @@ def test_fmi2_fmu_carries_no_fmi3_runtime(fmu):
     assert "sources/fmi2_api.h" not in names
 
 
+@pytest.mark.parametrize("derivatives", [True, False], ids=["derivatives", "no-derivatives"])
 @pytest.mark.parametrize("compiler", ["native", "x86_64-w64-mingw32-gcc"])
 @pytest.mark.parametrize("fmi_version", [2, 3])
-def test_runtime_compiles_with_strict_flags(fmi_version, compiler, tmp_path):
+def test_runtime_compiles_with_strict_flags(fmi_version, compiler, derivatives, tmp_path):
     if compiler == "native":
         cc = find_compiler()
     elif shutil.which(compiler) is None:
@@ -350,6 +352,6 @@ def test_runtime_compiles_with_strict_flags(fmi_version, compiler, tmp_path):
         cc = [compiler]
     flags = ["-fPIC", "-fvisibility=hidden"] if compiler == "native" else []
     result = subprocess.run([*cc, *STRICT, "-shared", *flags, f"-I{tmp_path}",
-                             *map(str, sources("pendulum", fmi_version, tmp_path)),
+                             *map(str, sources("pendulum", fmi_version, tmp_path, derivatives)),
                              "-o", str(tmp_path / "lib"), "-lm"], capture_output=True, text=True)
     assert result.returncode == 0, result.stderr
