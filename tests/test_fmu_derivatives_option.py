@@ -156,3 +156,12 @@ def test_cli_default_leaves_them_out_above_the_threshold(tmp_path, capsys):
         "to generate and compile); --derivatives includes them"], err
     assert set(_flags(out).values()) == {"false"}
     assert validate_fmu(str(out)) == []
+
+
+def test_cli_no_derivatives_on_a_small_model(tmp_path, capsys):
+    from fmugen.cli import main
+
+    out = tmp_path / "pendulum.fmu"
+    assert main(["build", "pendulum", "-o", str(out), "--no-derivatives", "--fmi-version", "3"]) == 0
+    assert "note" not in capsys.readouterr().err  # asked for: nothing to say
+    assert set(_flags(out).values()) == {"false"} and _integrators(out) == ["dopri5", "rk4"]
