@@ -75,10 +75,9 @@ def _directional(inst: Instance, adjoint: bool = False):
     return inst.fmu.getDirectionalDerivative(u, k, [1.0])
 
 
-@pytest.mark.parametrize("adjoint", [False, True], ids=["directional", "adjoint"])
+@pytest.mark.parametrize("fmi_version, adjoint", [(2, False), (3, False), (3, True)],
+                         ids=["fmi2-directional", "fmi3-directional", "fmi3-adjoint"])  # FMI 2 has no adjoint
 def test_derivative_functions_refuse_with_the_reason(plain, fmu, fmi_version, adjoint):
-    if adjoint and fmi_version == 2:
-        pytest.skip("FMI 2 has no adjoint derivatives")
     inst = Instance(plain(fmi_version))
     inst.initialize(q_1=0.3)
     with pytest.raises(FMICallException):

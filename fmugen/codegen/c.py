@@ -11,6 +11,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..derive import Dynamics
+from ..errors import FmugenError
 from ..files import write_files
 from ..model.names import c_stem
 from ..resources import render, runtime_dir
@@ -71,6 +72,11 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     nf = len(dyn.inputs)
     functions = (c_functions(dyn, config) + (derivative_functions(dyn, config) if config.derivatives else [])
                  + kinematics_functions(dyn, config) + (regressor_functions(dyn, config) if config.regressor else []))
+    if config.functions:
+        unknown = sorted(set(config.functions) - {f.name for f in functions})
+        if unknown:
+            raise FmugenError(f"no generated function named {unknown[0]!r} (CConfig.functions)")
+        functions = [f for f in functions if f.name in config.functions]
     operations = {f.name: f.ops for f in functions}
     guard = f"{name.upper()}_DYNAMICS_H"
     context = dict(

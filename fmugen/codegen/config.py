@@ -52,6 +52,9 @@ class CConfig:
         (S of a 20-link chain, the Panda's derivative functions).
     part_ops
         The operations of one part of a split function.
+    functions
+        Emit only the functions of these names (``"forward_dynamics"``, ``"energy"``, ...; the
+        FMU emits only what its runtime calls); empty (default): all of them.
     forward_dynamics
         How ``<name>_forward_dynamics`` solves for qdd: ``"articulated"``, the articulated-body
         recursion on the tape (O(n), no mass matrix; a kinematic tree without mimic joints);
@@ -66,6 +69,7 @@ class CConfig:
     split_ops: int = 4000
     part_ops: int = 1000
     forward_dynamics: ForwardDynamics = "auto"
+    functions: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         if self.precision not in PRECISIONS:

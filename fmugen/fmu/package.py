@@ -33,11 +33,20 @@ _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 DERIVATIVES_MAX_COORDINATES = 12
 
 
+#: The generated functions the FMU runtime calls (c_runtime/fmugen_model.c: forward dynamics and
+#: energy; with exact derivatives also fmugen_jacobian.c's and the symplectic integrator's).
+FMU_FUNCTIONS = ("forward_dynamics", "energy")
+FMU_DERIVATIVE_FUNCTIONS = ("mass_matrix", "forward_dynamics_derivatives", "energy_derivatives",
+                            "lagrangian_derivatives")
+
+
 def fmu_code(derivatives: bool = True) -> CConfig:
-    """The generated C an FMU carries: the dynamics and, with ``derivatives``, their derivatives
-    (directional derivatives, the symplectic integrator's Newton step and its second
-    derivatives); never the regressors."""
-    return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives)
+    """The generated C an FMU carries: the forward dynamics and the energy and, with
+    ``derivatives``, their derivatives (directional derivatives, the symplectic integrator's
+    Newton step with M and the second derivatives); nothing the runtime does not call (M, S, g,
+    ID, kinematics and the regressors are the C library's, ``fmugen c``)."""
+    return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives,
+                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ()))
 
 
 #: The generated C of an FMU with exact derivatives.
