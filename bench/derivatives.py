@@ -90,7 +90,9 @@ def main(argv: list[str] | None = None) -> int:
         f"shuffled order, one pass over {STATES} random states per round (short passes, so that few are "
         f"preempted on a shared machine; load average {load()} when it started); {args.runs} runs of each program, "
         "alternating; µs = median over runs of the median over rounds; ratio = fmugen / Pinocchio measured in "
-        "the same process (median over the runs).",
+        "the same process (median over the runs). fmugen's split functions (here both derivative functions) "
+        "carry an AVX clone of each part, picked at load time (templates/dynamics_parts.c.j2): at gcc -O2 on "
+        "this machine the AVX clones run.",
         "What each side computes. Pinocchio: `computeRNEADerivatives` (dtau/dq, dtau/dv, and M as a by-product), "
         "`computeABADerivatives` (it runs aba, then ddq/dq, ddq/dv and the upper triangle of M⁻¹), "
         "`computeJointTorqueRegressor` (n × 10 per body: m, mc, I about the joint frame; no rotor or friction "

@@ -49,7 +49,9 @@ class CConfig:
         parallel. The arms (7 axes and fewer) keep every dynamics function whole (the Panda's
         largest, S, has 2,143 operations), their derivative functions are split; so are long
         chains and humanoids. Splitting costs no run time: measured the same or up to 5 % faster
-        (S of a 20-link chain, the Panda's derivative functions).
+        (S of a 20-link chain, the Panda's derivative functions). With GCC on x86-64 glibc and no
+        AVX in the flags, each part also gets an AVX clone picked at load time (target_clones;
+        the Panda's derivative functions 2.1x faster at plain -O2, templates/dynamics_parts.c.j2).
     part_ops
         The operations of one part of a split function.
     forward_dynamics
