@@ -81,7 +81,11 @@ def measure(name: str, code: str = "build") -> dict:
             write_files(files, tmp)
             compile_shared([Path(tmp) / f for f in sources(generated)], Path(tmp) / "lib.so", [Path(tmp)])
     t4, c1, w1 = time.process_time(), children(), time.perf_counter()
-    ops = {k: generated.operations[fn]["adds"] + generated.operations[fn]["muls"] for k, fn in FUNCTIONS}
+    # the FMU's C has only what its runtime calls: the ops of M, S, g, ID, FD from the C library's
+    # generation, outside the timing
+    counted = generated if all(fn in generated.operations for _, fn in FUNCTIONS) else \
+        c_files(dyn, CConfig(derivatives=False, regressor=False))[0]
+    ops = {k: counted.operations[fn]["adds"] + counted.operations[fn]["muls"] for k, fn in FUNCTIONS}
     total_ops = sum(o["adds"] + o["muls"] for o in generated.operations.values())
     largest = max(generated.operations, key=lambda f: generated.operations[f]["adds"] + generated.operations[f]["muls"])
     return {"load": t1 - t0, "derive": t2 - t1, "emit": t3 - t2, "package": t4 - t3, "compile": c1 - c0,

@@ -175,6 +175,8 @@ def functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
     ]
     functions = []
     for fn, doc, args, outs in specs:
+        if config.functions and fn not in config.functions:
+            continue  # not asked for (the FMU's C): not printed at all
         picked = [(lhs, e) for f, lhs, e in outputs if f == fn]
         pr = fd_printer if fn == "forward_dynamics" else printer
         # parameter-only entries first (they depend on nothing else), then the rest in tape order

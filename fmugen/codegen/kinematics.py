@@ -69,7 +69,7 @@ def _body(dyn: Dynamics, printer: CPrinter, outputs: list[list[tuple[str, sp.Exp
 def kinematics_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
     """``frame_pose`` and ``frame_jacobian`` (none for a model without frames)."""
     frames = dyn.program.frames
-    if not frames:
+    if not frames or (config.functions and not {"frame_pose", "frame_jacobian"} & set(config.functions)):
         return []
     printer = CPrinter(argument_slots(dyn), config)
     n, name = dyn.dof, dyn.name
