@@ -37,7 +37,6 @@ import json
 import math
 import subprocess
 import sys
-import sysconfig
 import tempfile
 import time
 import warnings
@@ -48,21 +47,13 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
 
 import results  # noqa: E402
+from models import example_robot_data  # noqa: E402
 
 #: What the worst error is taken over. FD is forward dynamics' backward error: fmugen's qdd put
 #: into Pinocchio's equations, |M qdd + c + g - u|; its forward error against aba ("FD forward")
 #: is listed apart, since it is the backward error times up to cond(M) (1e10 for icub's neck).
 QUANTITIES = ("M", "S", "g", "ID", "FD", "T", "U")
 TOLERANCE = 1e-9
-
-
-def robots_folder() -> Path:
-    """The example-robot-data robots folder of the installed package (cmeel layout)."""
-    for key in ("purelib", "platlib"):
-        folder = Path(sysconfig.get_paths()[key]) / "cmeel.prefix" / "share" / "example-robot-data" / "robots"
-        if folder.is_dir():
-            return folder
-    raise SystemExit("example-robot-data is not installed (pip install '.[bench]')")
 
 
 # -- one robot, in its own process -----------------------------------------------------------
@@ -359,7 +350,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.one is not None:
         print(json.dumps(run_one(args.one, args.states)))
         return 0
-    folder = args.robots or robots_folder()
+    folder = args.robots or example_robot_data()
     paths = sorted(folder.rglob("*.urdf"), key=lambda p: (p.parent.parent.name, p.name))
     if args.only:
         paths = [p for p in paths if p.stem in args.only]
