@@ -24,6 +24,8 @@
 #include <pinocchio/algorithm/model.hpp>
 #include <pinocchio/multibody/joint.hpp>
 
+#include "model_text.hpp"
+
 namespace pin = pinocchio;
 using SX = casadi::SX;
 
@@ -41,41 +43,12 @@ int main(int argc, char **argv)
         std::fprintf(stderr, "usage: %s MODEL.txt OUT.c PREFIX CSE\n", argv[0]);
         return 2;
     }
-    std::ifstream in(argv[1]);
     const std::string prefix = argv[3];
     const bool cse = std::atoi(argv[4]) != 0;
-    int nj = 0;
-    in >> nj;
     pin::Model model;
-    std::vector<double> armature(nj);
-    for (int j = 0; j < nj; ++j) {
-        int parent, kind;
-        double r[9], p[3], m, c[3], ic[6];
-        in >> parent >> kind;
-        for (double &x : r) in >> x;
-        for (double &x : p) in >> x;
-        in >> m;
-        for (double &x : c) in >> x;
-        for (double &x : ic) in >> x;
-        in >> armature[j];
-        Eigen::Matrix3d R;
-        R << r[0], r[1], r[2], r[3], r[4], r[5], r[6], r[7], r[8];
-        pin::SE3 placement(R, Eigen::Vector3d(p[0], p[1], p[2]));
-        std::string name = "j" + std::to_string(j);
-        pin::JointIndex id = kind == 0 ? model.addJoint(parent + 1, pin::JointModelRZ(), placement, name)
-                                       : model.addJoint(parent + 1, pin::JointModelPZ(), placement, name);
-        Eigen::Matrix3d I;
-        I << ic[0], ic[3], ic[4], ic[3], ic[1], ic[5], ic[4], ic[5], ic[2];
-        model.appendBodyToJoint(id, pin::Inertia(m, Eigen::Vector3d(c[0], c[1], c[2]), I));
-    }
-    double gravity[3];
-    for (double &x : gravity) in >> x;
-    if (!in) {
-        std::fprintf(stderr, "%s: cannot read the model\n", argv[1]);
+    if (!read_model_text(argv[1], model)) {
         return 2;
     }
-    for (int j = 0; j < nj; ++j) model.armature[j] = armature[j];
-    model.gravity.linear(Eigen::Vector3d(gravity[0], gravity[1], gravity[2]));
     const int n = model.nv;
 
     typedef pin::ModelTpl<SX> ADModel;

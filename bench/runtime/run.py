@@ -160,7 +160,7 @@ def bench_object(build: Path) -> Path:
              "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
              "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", f"-I{prefix / 'include'}", f"-I{prefix / 'include' / 'eigen3'}",
              f"-I{HERE}"]
-    text = "".join((HERE / f).read_text() for f in ("bench.cpp", "derivatives.hpp", "variants.h"))
+    text = "".join((HERE / f).read_text() for f in ("bench.cpp", "derivatives.hpp", "variants.h", "model_text.hpp"))
     key = hashlib.sha256((text + " ".join(flags)).encode())
     obj = CACHE / f"bench-{key.hexdigest()[:12]}.o"
     if not obj.exists():
@@ -182,7 +182,8 @@ def casadi_generator() -> Path:
     flags = ["-std=c++17", "-O1", "-DNDEBUG", "-DBOOST_MPL_LIMIT_LIST_SIZE=30", "-DBOOST_MPL_LIMIT_VECTOR_SIZE=30",
              "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12",
              f"-I{prefix / 'include'}", f"-I{prefix / 'include' / 'eigen3'}", f"-I{lib / 'include'}"]
-    key = hashlib.sha256((source.read_text() + " ".join(flags)).encode()).hexdigest()[:12]
+    text = source.read_text() + (HERE / "model_text.hpp").read_text()
+    key = hashlib.sha256((text + " ".join(flags)).encode()).hexdigest()[:12]
     exe = CACHE / f"casadi_gen-{key}"
     if not exe.exists():
         CACHE.mkdir(parents=True, exist_ok=True)
