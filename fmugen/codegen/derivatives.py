@@ -59,6 +59,9 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
         body += [f"{lhs} = {body_pr.doprint(e)};" for lhs, e in picked]
         return make(name, doc, args, outs, body, tape.operations([e for _, e in picked]))
 
+    def wanted(name: str) -> bool:  # (the FMU asks only for what its runtime calls)
+        return not config.functions or name in config.functions
+
     # inverse dynamics derivatives
     id_picked = [(f"dtau_dq[{k * n + i}]", J.dtau_dq[k, i]) for k, i in cells]
     id_picked += [(f"dtau_dqd[{k * n + i}]", J.dtau_dqd[k, i]) for k, i in cells]
@@ -68,7 +71,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
         + (" and fext" if nf else "") + " (friction included), n x n row-major: row k, column i is"
         " d tau_k / d x_i",
         ("p", "q", "qd", "qdd", *(("fext",) if nf else ()), "dtau_dq", "dtau_dqd"),
-        ("dtau_dq", "dtau_dqd"), id_picked, printer)
+        ("dtau_dq", "dtau_dqd"), id_picked, printer) if wanted("inverse_dynamics_derivatives") else None
 
     # forward dynamics derivatives: M and the right-hand side first, factor and solve for qdd
     # (unrolled, see solve.py), then the tangents at qdd, each column solved as it is computed
@@ -124,7 +127,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
         "gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g)",
         ("p", "q", "qd", "dT_dq", "dT_dqd", "dU_dq"), ("dT_dq", "dT_dqd", "dU_dq"), energy_picked, printer)
     if not config.lagrangian_derivatives:
-        return [inverse, forward, energy]
+        return [f for f in (inverse, forward, energy) if f is not None]
     L = lagrangian_derivatives(dyn)
     lagrangian_picked = [(f"phi[{k}]", L.phi[k]) for k in range(n)]
     lagrangian_picked += [(f"dphi_dq[{k * n + i}]", L.dphi_dq[k, i]) for k, i in cells]
@@ -136,7 +139,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
         " qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator",
         ("p", "q", "qd", *(("fext",) if nf else ()), "phi", "dphi_dq", "dphi_dqd", "dmom_dq"),
         ("phi", "dphi_dq", "dphi_dqd", "dmom_dq"), lagrangian_picked, printer)
-    return [inverse, forward, energy, lagrangian]
+    return [f for f in (inverse, forward, energy, lagrangian) if f is not None]
 
 
 __all__ = ["derivative_functions"]
