@@ -110,6 +110,7 @@ typedef struct {
     int state;
     int log_mask;           /* bits 1 << FMUGEN_LOG_* that are logged */
     double r[FMUGEN_NREAL]; /* all Real variables, indexed by slot == value reference */
+    fmugen_prepared prepared; /* the parameters r[FMUGEN_SLOT_P..] prepared for the model's functions */
     int integrator;         /* one of the config's FMUGEN_INTEGRATOR_* values */
     double time;
     int stop_defined;
@@ -187,6 +188,8 @@ const char *fmugen_nonfinite_word(double x);
 const char *fmugen_x_name(int i); /* name of component i of x = [q, qd] */
 int fmugen_check_config(void);    /* first inconsistent slot of the table, or -1 */
 void fmugen_set_start_values(fmugen_instance *inst);
+/* Prepare the parameters for the model's functions: after every change of r[FMUGEN_SLOT_P..]. */
+void fmugen_prepare_parameters(fmugen_instance *inst);
 int fmugen_integrator_known(long long value);
 const char *fmugen_integrator_name(int value);
 void fmugen_log_dynamics_failure(const fmugen_instance *inst, int code, double t);

@@ -277,6 +277,7 @@ static void fs_apply(fmugen_instance *inst, const unsigned char *b)
     for (i = 0, off = FS_OFF_REAL; i < FMUGEN_NREAL; i++, off += 8) {
         inst->r[i] = get_f64(b, off);
     }
+    fmugen_prepare_parameters(inst);
 }
 
 fmugen_status fmugen_get_fmustate(fmugen_instance *inst, const char *func, void **state)

@@ -84,16 +84,16 @@ static int references_ok(const fmugen_instance *inst, const char *func,
 
 static fmugen_status compute_blocks(const fmugen_instance *inst, jacobian_blocks *b)
 {
-    const double *p = &inst->r[FMUGEN_SLOT_P];
+    const fmugen_prepared *w = &inst->prepared;
     const double *q = &inst->r[FMUGEN_SLOT_Q];
     const double *qd = &inst->r[FMUGEN_SLOT_QD];
-    int rc = FMUGEN_FORWARD_DYNAMICS_DERIVATIVES(p, q, qd, &inst->r[FMUGEN_SLOT_INPUT],
+    int rc = FMUGEN_FORWARD_DYNAMICS_DERIVATIVES(w, q, qd, &inst->r[FMUGEN_SLOT_INPUT],
                                                  b->dqdd_dq, b->dqdd_dqd, b->dqdd_du);
     if (rc != FMUGEN_OK) {
         fmugen_log_dynamics_failure(inst, rc, inst->time);
         return ERR;
     }
-    rc = FMUGEN_ENERGY_DERIVATIVES(p, q, qd, b->dT_dq, b->dT_dqd, b->dU_dq);
+    rc = FMUGEN_ENERGY_DERIVATIVES(w, q, qd, b->dT_dq, b->dT_dqd, b->dU_dq);
     if (rc != FMUGEN_OK) {
         fmugen_log_error(inst, ERR, "energy derivatives failed with code %d at t=%.9g", rc,
                          inst->time);

@@ -116,6 +116,13 @@ void fmugen_set_start_values(fmugen_instance *inst)
     inst->stop_defined = 0;
     inst->stop_time = 0.0;
     inst->h_carry = 0.0;
+    fmugen_prepare_parameters(inst);
+}
+
+void fmugen_prepare_parameters(fmugen_instance *inst)
+{
+    /* cannot fail: both pointers are the instance's own */
+    (void)FMUGEN_PREPARE(&inst->r[FMUGEN_SLOT_P], &inst->prepared);
 }
 
 int fmugen_integrator_known(long long value)
@@ -159,7 +166,7 @@ fmugen_status fmugen_outputs_at(const fmugen_instance *inst, const double x[], d
                                 double out[3])
 {
     double T = 0.0, U = 0.0, E;
-    int rc = FMUGEN_ENERGY(&inst->r[FMUGEN_SLOT_P], x, x + NQ, &T, &U);
+    int rc = FMUGEN_ENERGY(&inst->prepared, x, x + NQ, &T, &U);
     if (rc != FMUGEN_OK) {
         fmugen_log_error(inst, FMUGEN_STATUS_ERROR,
                          "energy computation failed with code %d at t=%.9g", rc, t);
@@ -200,7 +207,7 @@ fmugen_status fmugen_compute_derivatives(const fmugen_instance *inst, double *dx
     int i, rc;
 
     memcpy(dx, &inst->r[FMUGEN_SLOT_QD], NQ * sizeof(double));
-    rc = FMUGEN_FORWARD_DYNAMICS(&inst->r[FMUGEN_SLOT_P], &inst->r[FMUGEN_SLOT_Q],
+    rc = FMUGEN_FORWARD_DYNAMICS(&inst->prepared, &inst->r[FMUGEN_SLOT_Q],
                                  &inst->r[FMUGEN_SLOT_QD], &inst->r[FMUGEN_SLOT_INPUT], dx + NQ);
     if (rc != FMUGEN_OK) {
         fmugen_log_dynamics_failure(inst, rc, inst->time);
@@ -223,6 +230,6 @@ int fmugen_rhs(void *ctx, double t, const double *y, double *dydt)
     const fmugen_instance *inst = (const fmugen_instance *)ctx;
     (void)t;
     memcpy(dydt, y + NQ, NQ * sizeof(double));
-    return FMUGEN_FORWARD_DYNAMICS(&inst->r[FMUGEN_SLOT_P], y, y + NQ,
+    return FMUGEN_FORWARD_DYNAMICS(&inst->prepared, y, y + NQ,
                                    &inst->r[FMUGEN_SLOT_INPUT], dydt + NQ);
 }

@@ -194,7 +194,7 @@ static void add_stage_jacobian(double *J, int j, double h, const double *M, cons
 static int collocation_step(const fmugen_instance *inst, const double *q0, const double *p0,
                             double h, double *V, double *dp, double *work, fmugen_integ_stats *st)
 {
-    const double *p = &inst->r[FMUGEN_SLOT_P];
+    const fmugen_prepared *w = &inst->prepared;
     const double *u = &inst->r[FMUGEN_SLOT_INPUT];
     double *J = work, *M = J + GN * GN, *A = M + NQ * NQ, *B = A + NQ * NQ, *C = B + NQ * NQ;
     double Qi[NQ], phi[NQ], MV[GN], F[GN], R[GN];
@@ -205,9 +205,9 @@ static int collocation_step(const fmugen_instance *inst, const double *q0, const
         memset(J, 0, GN * GN * sizeof(double));
         for (j = 0; j < GS; j++) {
             stage_position(q0, V, h, j, Qi);
-            rc = FMUGEN_MASS_MATRIX(p, Qi, M);
+            rc = FMUGEN_MASS_MATRIX(w, Qi, M);
             if (rc == FMUGEN_OK) {
-                rc = FMUGEN_LAGRANGIAN_DERIVATIVES(p, Qi, &V[j * NQ], u, phi, A, B, C);
+                rc = FMUGEN_LAGRANGIAN_DERIVATIVES(w, Qi, &V[j * NQ], u, phi, A, B, C);
             }
             st->rhs_evals++;
             if (rc != FMUGEN_OK) {
@@ -249,7 +249,7 @@ static int collocation_step(const fmugen_instance *inst, const double *q0, const
             memset(dp, 0, NQ * sizeof(double));
             for (i = 0; i < GS; i++) {
                 stage_position(q0, V, h, i, Qi);
-                rc = FMUGEN_MASS_MATRIX(p, Qi, M);
+                rc = FMUGEN_MASS_MATRIX(w, Qi, M);
                 if (rc != FMUGEN_OK) {
                     st->rhs_status = rc;
                     return FMUGEN_INTEG_ERR_RHS;
@@ -282,7 +282,7 @@ static int first_guess(const fmugen_instance *inst, const double *q, const doubl
 {
     double qdd[NQ];
     int j, m, rc;
-    rc = FMUGEN_FORWARD_DYNAMICS(&inst->r[FMUGEN_SLOT_P], q, qd, &inst->r[FMUGEN_SLOT_INPUT], qdd);
+    rc = FMUGEN_FORWARD_DYNAMICS(&inst->prepared, q, qd, &inst->r[FMUGEN_SLOT_INPUT], qdd);
     st->rhs_evals++;
     if (rc != FMUGEN_OK) {
         st->rhs_status = rc;
@@ -299,7 +299,7 @@ static int first_guess(const fmugen_instance *inst, const double *q, const doubl
 int fmugen_symplectic(const fmugen_instance *inst, double t0, double t1, double *x,
                       double max_step, long max_steps, double *work, fmugen_integ_stats *st)
 {
-    const double *p = &inst->r[FMUGEN_SLOT_P];
+    const fmugen_prepared *w = &inst->prepared;
     double x_in[NX], q[NQ], mom[NQ], dp[NQ], q_err[NQ], p_err[NQ], V[GN], W[GN];
     double *M = work + GN * GN;
     double H = t1 - t0, ratio, h, t;
@@ -329,7 +329,7 @@ int fmugen_symplectic(const fmugen_instance *inst, double t0, double t1, double 
     memcpy(q, x, sizeof(q));
     memset(q_err, 0, sizeof(q_err));
     memset(p_err, 0, sizeof(p_err));
-    rc = FMUGEN_MASS_MATRIX(p, q, M);
+    rc = FMUGEN_MASS_MATRIX(w, q, M);
     if (rc != FMUGEN_OK) {
         st->rhs_status = rc;
         st->t_fail = t0;
@@ -372,7 +372,7 @@ int fmugen_symplectic(const fmugen_instance *inst, double t0, double t1, double 
         st->accepted++;
     }
     /* qd1 = M(q1)^-1 p1 */
-    rc = FMUGEN_MASS_MATRIX(p, q, M);
+    rc = FMUGEN_MASS_MATRIX(w, q, M);
     if (rc != FMUGEN_OK || lu_solve(M, mom, NQ) != 0) {
         st->rhs_status = rc != FMUGEN_OK ? rc : FMUGEN_ERR_NOT_PD;
         st->t_fail = t1;

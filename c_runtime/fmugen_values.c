@@ -147,6 +147,12 @@ fmugen_status fmugen_set_reals(fmugen_instance *inst, const char *func, const un
     for (i = 0; i < nvr; i++) {
         inst->r[vr[i]] = value[i];
     }
+    for (i = 0; i < nvr; i++) {
+        if (vr[i] >= (unsigned int)FMUGEN_SLOT_P && vr[i] < (unsigned int)(FMUGEN_SLOT_P + FMUGEN_NP)) {
+            fmugen_prepare_parameters(inst);
+            break;
+        }
+    }
     return FMUGEN_STATUS_OK;
 }
 

@@ -51,7 +51,9 @@ def compile_object(directory, name: str, flags=STRICT):
 def test_float_code_compiles_strictly_and_calls_only_float_libm(name, fixed, tmp_path):
     dyn = robot_dynamics(name, fixed)
     fmugen.write_c(dyn, tmp_path, precision="float")
-    called = undefined_symbols(compile_object(tmp_path, dyn.name))
+    # the library's own functions in its other files (a split function's parts, the *_prepared
+    # function a wrapper calls) are not libm
+    called = {s for s in undefined_symbols(compile_object(tmp_path, dyn.name)) if not s.startswith(dyn.name + "_")}
     assert not called & DOUBLE_LIBM, f"double libm calls in float code: {sorted(called & DOUBLE_LIBM)}"
     assert called <= {f + "f" for f in DOUBLE_LIBM}, sorted(called)
 

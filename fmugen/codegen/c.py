@@ -17,8 +17,11 @@ from ..model.names import c_stem
 from ..resources import render, runtime_dir
 from .config import CConfig, ForwardDynamics, Precision
 from .derivatives import derivative_functions
+from .functions import Function, argument_slots, declarations
 from .functions import functions as c_functions
 from .kinematics import frame_table, kinematics_functions
+from .prepared import ARG, Prepared
+from .printer import CPrinter
 from .regressor import regressor_functions
 from .split import file_groups, split_function
 
@@ -70,14 +73,21 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     name, n = dyn.name, dyn.dof
     params = dyn.parameters
     nf = len(dyn.inputs)
-    functions = (c_functions(dyn, config) + (derivative_functions(dyn, config) if config.derivatives else [])
-                 + kinematics_functions(dyn, config) + (regressor_functions(dyn, config) if config.regressor else []))
+    prepared = Prepared([dyn.program.tape])
+    functions = (c_functions(dyn, config, prepared)
+                 + (derivative_functions(dyn, config, prepared) if config.derivatives else [])
+                 + kinematics_functions(dyn, config, prepared)
+                 + (regressor_functions(dyn, config, prepared) if config.regressor else []))
     if config.functions:
         unknown = sorted(set(config.functions) - {f.name for f in functions})
         if unknown:
             raise FmugenError(f"no generated function named {unknown[0]!r} (CConfig.functions)")
         functions = [f for f in functions if f.name in config.functions]
     operations = {f.name: f.ops for f in functions}
+    prepare = prepare_function(dyn, prepared, config)
+    operations["prepare"] = prepare.ops
+    wrappers = [wrapper(f, name) for f in functions]
+    functions = [prepare, *functions]
     guard = f"{name.upper()}_DYNAMICS_H"
     context = dict(
         name=name,
@@ -99,6 +109,8 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
         built_in=[dict(name=p.name, value=repr(p.value), unit=p.unit, description=p.description)
                   for p in dyn.model.parameters] if dyn.fixed_parameters else [],
         functions=functions,
+        wrappers=wrappers,
+        members=[str(sym) for _, sym in prepared.members()],
         guard=guard,
         support_header=SUPPORT_HEADER,
         prototypes=[],
@@ -106,21 +118,56 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     large = [f for f in functions if _large(f, config)]
     files = {
         f"{name}_dynamics.h": render("dynamics.h.j2", **context),
-        f"{name}_dynamics.c": render("dynamics.c.j2", **{**context, "functions": [f for f in functions if f not in large],
-                                                          "main": True}),
+        f"{name}_dynamics.c": render("dynamics.c.j2", **{
+            **context, "functions": [f for f in functions if f not in large], "main": True,
+            "wrappers": [w for w in wrappers if w["name"] not in {f.name for f in large}]}),
     }
     for f in large:
         split = split_function(f, name, config.part_ops)
+        own = [w for w in wrappers if w["name"] == f.name]  # its wrapper beside it: no file needs another
         if split is None:  # no straight-line runs to cut: the function whole, in a file of its own
-            files[f"{name}_{f.name}.c"] = render("dynamics.c.j2", **{**context, "functions": [f], "main": False})
+            files[f"{name}_{f.name}.c"] = render("dynamics.c.j2", **{**context, "functions": [f], "main": False,
+                                                                      "wrappers": own})
             continue
         files[f"{name}_{f.name}.c"] = render("dynamics.c.j2", **{
-            **context, "functions": [split.function], "main": False,
+            **context, "functions": [split.function], "main": False, "wrappers": own,
             "prototypes": [part.prototype for part in split.parts]})
         for k, group in enumerate(file_groups(split.parts, FILE_OPS), start=1):
             files[f"{name}_{f.name}_{k}.c"] = render("dynamics_parts.c.j2", **{**context, "parts": group,
                                                                              "function": f.name})
     return CCode(name, files, config.precision, operations)
+
+
+def prepare_function(dyn: Dynamics, prepared: Prepared, config: CConfig) -> Function:
+    """``<name>_prepare(p, w)``: the parameters into ``w->p``, then every parameter-only entry
+    the other functions read from ``w`` (and, as locals, the entries those need)."""
+    printer = CPrinter(argument_slots(dyn), config)
+    members = prepared.members()
+    body = [f"{ARG}->p[{j}] = p[{j}];" for j in range(len(dyn.parameters))] or [f"{ARG}->p[0] = 0;"]
+    ops = {"adds": 0, "muls": 0, "funcs": 0}
+    for tape in prepared.tapes:
+        mine = [sym for t, sym in members if t is tape]
+        if not mine:
+            continue
+        for i in tape.closure(mine):
+            body.append(printer.entry(tape, i))
+        body += [f"{ARG}->{sym} = {sym};" for sym in mine]
+        counted = tape.operations(mine)
+        ops = {k: ops[k] + counted[k] for k in ops}
+    ops["parameter_ops"] = ops["adds"] + ops["muls"]
+    params = (f"const {dyn.name}_real *p", f"{dyn.name}_prepared *{ARG}")
+    pointers = ("p", ARG) if dyn.parameters else (ARG,)
+    unused = () if dyn.parameters else ("p",)
+    doc = ("prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on"
+           " the parameters only; call it again whenever p changes")
+    return Function("prepare", doc, params, pointers, tuple(body), ops, unused)
+
+
+def wrapper(fn: Function, name: str) -> dict:
+    """The function of ``p``: prepares the parameters into a local ``w``, then calls ``fn``."""
+    params = [f"const {name}_real *p" if k == 0 else d for k, d in enumerate(fn.params)]
+    args = [f"&{ARG}"] + [d.replace("*", " ").split()[-1] for d in fn.params[1:]]
+    return dict(name=fn.name, doc=fn.doc, ops=fn.ops, params=params, call=f"{name}_{fn.c_name}({', '.join(args)})")
 
 
 def _large(function, config: CConfig) -> bool:

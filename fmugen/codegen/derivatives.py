@@ -19,45 +19,40 @@ import sympy as sp
 from ..derive import Dynamics
 from ..derive.derivatives import forward_dynamics_rhs, jacobians, lagrangian_derivatives
 from .config import CConfig
-from .functions import Function, argument_slots, declarations
+from .functions import ARG, Function, declarations, entry_lines, parameter_argument, printer_slots
+from .prepared import Prepared
 from .printer import CPrinter
 from .solve import add_ops, factor_lines, substitute_lines
 
 
-def _split(tape, order: list[int], printer: CPrinter) -> list[str]:
-    """Declarations of tape entries: parameter-only ones first, then the rest (tape order)."""
-    fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0])]
-    rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
-    body = [printer.entry(tape, i) for i in fixed]
-    if fixed and rest:
-        body.append("/* from here on, terms that depend on the state */")
-    return body + [printer.entry(tape, i) for i in rest]
-
-
-def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
-    """The derivative functions of a derived model, in the order the header declares them."""
+def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
+                         prepared: Prepared | None = None) -> list[Function]:
+    """The derivative functions of a derived model, in the order the header declares them
+    (reading the prepared parameters ``w`` when ``prepared``)."""
     n, nf = dyn.dof, len(dyn.inputs)
     nu = n + nf
     tape = dyn.program.tape
     J = jacobians(dyn)
     params = dyn.parameters
-    slots = argument_slots(dyn)
+    slots = printer_slots(dyn, prepared)
     fext = {w: f"fext[{j}]" for j, w in enumerate(dyn.inputs)}
-    printer = CPrinter({**slots, **fext}, config)
-    fd_printer = CPrinter(slots, config)  # forces are u[n + j] in forward dynamics
+    printer = CPrinter({**slots, **fext}, config, prepared)
+    fd_printer = CPrinter(slots, config, prepared)  # forces are u[n + j] in forward dynamics
+    hoisted = prepared is not None
     cells = [(k, i) for k in range(n) for i in range(n)]
     real = config.real
 
     def make(name, doc, args, outs, body, ops, local=()):
-        pointers = tuple(a for a in args if a != "p" or params)
+        args = parameter_argument(args, prepared)
+        pointers = tuple(a for a in args if a not in ("p", ARG) or params)
         unused = tuple(a for a in args if a not in pointers)
         return Function(name, doc, declarations(f"{dyn.name}_real", args, outs), pointers, tuple(body), ops,
-                        unused, (), tuple(local))
+                        unused, (), tuple(local), hoisted)
 
     def function(name, doc, args, outs, picked, body_pr):
-        body = _split(tape, tape.closure([e for _, e in picked]), body_pr)
+        body = entry_lines(tape, tape.closure([e for _, e in picked]), body_pr)
         body += [f"{lhs} = {body_pr.doprint(e)};" for lhs, e in picked]
-        return make(name, doc, args, outs, body, tape.operations([e for _, e in picked]))
+        return make(name, doc, args, outs, body, tape.operations([e for _, e in picked], hoisted))
 
     def wanted(name: str) -> bool:  # (the FMU asks only for what its runtime calls)
         return not config.functions or name in config.functions
@@ -80,7 +75,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
     M = out["M"]
     first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
     first_order = tape.closure(first)
-    body = _split(tape, first_order, fd_printer)
+    body = entry_lines(tape, first_order, fd_printer)
     lines, solve_ops = factor_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), config)
     body += lines
     lines, ops = substitute_lines(n, lambda i: fd_printer.doprint(rhs[i]), lambda i: f"qdd[{i}]", config)
@@ -90,7 +85,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
     seen = set(first_order)
     later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]
     body.append("/* the tangents of inverse dynamics at these accelerations */")
-    body += [fd_printer.entry(tape, i) for i in later]
+    body += [fd_printer.entry(tape, i) for i in later if not fd_printer.skips(tape, i)]
 
     def column(name, cols, c, value):
         """Solve for column c of the n x cols row-major output ``name`` (value(k): its entry
@@ -109,7 +104,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
             lines, ops = column(name, cols, c, value(c))
             body += lines
             solve_ops = add_ops(solve_ops, ops)
-    fd_ops = add_ops(tape.operations(first + tangents + list(J.dQe_dF)), solve_ops)
+    fd_ops = add_ops(tape.operations(first + tangents + list(J.dQe_dF), hoisted), solve_ops)
     forward = make(
         "forward_dynamics_derivatives",
         "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"

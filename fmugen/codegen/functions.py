@@ -19,6 +19,7 @@ from ..derive.derivatives import forward_dynamics_rhs, friction_force, inverse_d
 from ..derive.tape import TapeSymbol
 from ..errors import DerivationError
 from .config import CConfig
+from .prepared import ARG, Prepared, parameter_slots
 from .printer import CPrinter
 
 
@@ -62,6 +63,8 @@ class Function:
 
     ``params`` are the C parameter declarations, ``pointers`` the parameters checked for NULL,
     ``unused`` the ones the body does not read (``p`` when the parameters are built in).
+    ``prepared``: the function reads the prepared parameters ``w`` (its C name ends in
+    ``_prepared``; :mod:`fmugen.codegen.prepared`) instead of ``p``.
     """
 
     name: str
@@ -73,12 +76,47 @@ class Function:
     unused: tuple[str, ...] = ()
     tail: tuple[str, ...] = ()
     locals: tuple[str, ...] = ()
+    prepared: bool = False
+
+    @property
+    def c_name(self) -> str:
+        """The name after the model prefix: ``name``, or ``name_prepared``."""
+        return f"{self.name}_prepared" if self.prepared else self.name
 
 
 def declarations(real: str, args: tuple[str, ...], outputs: tuple[str, ...]) -> tuple[str, ...]:
     """C parameter declarations: ``const <real> *a`` for inputs, ``<real> *a`` for outputs,
-    ``int frame`` for a frame index."""
-    return tuple("int frame" if a == "frame" else f"{'' if a in outputs else 'const '}{real} *{a}" for a in args)
+    ``int frame`` for a frame index, ``const <model>_prepared *w`` for the prepared parameters
+    (``real`` is ``<model>_real``)."""
+    def one(a: str) -> str:
+        if a == "frame":
+            return "int frame"
+        if a == ARG:
+            return f"const {real.removesuffix('_real')}_prepared *{ARG}"
+        return f"{'' if a in outputs else 'const '}{real} *{a}"
+    return tuple(one(a) for a in args)
+
+
+def entry_lines(tape, order: list[int], printer: CPrinter) -> list[str]:
+    """The declarations of tape entries ``order``: the parameter-only ones first (none when
+    ``printer`` reads them from the prepared parameters), then the others in tape order."""
+    fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0]) and not printer.skips(tape, i)]
+    rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
+    body = [printer.entry(tape, i) for i in fixed]
+    if fixed and rest:
+        body.append("/* from here on, terms that depend on the state */")
+    return body + [printer.entry(tape, i) for i in rest]
+
+
+def printer_slots(dyn: Dynamics, prepared: Prepared | None) -> dict[sp.Symbol, str]:
+    """:func:`argument_slots`, the parameters read from ``w->p`` when ``prepared``."""
+    slots = argument_slots(dyn)
+    return parameter_slots(slots) if prepared is not None else slots
+
+
+def parameter_argument(args: tuple[str, ...], prepared: Prepared | None) -> tuple[str, ...]:
+    """``args`` with ``p`` replaced by the prepared parameters ``w`` when ``prepared``."""
+    return tuple(ARG if a == "p" and prepared is not None else a for a in args)
 
 
 def argument_slots(dyn: Dynamics) -> dict[sp.Symbol, str]:
@@ -99,16 +137,17 @@ def argument_slots(dyn: Dynamics) -> dict[sp.Symbol, str]:
     return slots
 
 
-def functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
+def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | None = None) -> list[Function]:
     """The C functions of a derived model, in the order the header declares them.
 
     Each function evaluates only the tape entries its outputs need, then the outputs: first the
-    entries that depend on the parameters only (computed once per call; a fixed-parameter
-    derivation has folded them into numbers), then the others in tape order.
+    entries that depend on the parameters only (a fixed-parameter derivation has folded them
+    into numbers; with ``prepared`` they are read from ``w`` instead), then the others in tape
+    order.
     """
     name, n = dyn.name, dyn.dof
     params = dyn.parameters
-    slots = argument_slots(dyn)
+    slots = printer_slots(dyn, prepared)
     nf = len(dyn.inputs)
 
     prog = dyn.program
@@ -148,8 +187,8 @@ def functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
         extra = sorted(str(s) for s in tape.entries[i][1].free_symbols - allowed if not isinstance(s, TapeSymbol))
         if extra:
             raise DerivationError(f"{name}: intermediate {tape.entries[i][0]} uses symbols without a C argument: {extra}")
-    fd_printer = CPrinter(slots, config)
-    printer = CPrinter({**slots, **fext_slots}, config) if nf else fd_printer
+    fd_printer = CPrinter(slots, config, prepared)
+    printer = CPrinter({**slots, **fext_slots}, config, prepared) if nf else fd_printer
 
     mirror = {f"M[{r * n + s}]": f"M[{s * n + r}]" for r, s in upper if r != s}
     mirror.update({f"A[{r * n + s}]": f"A[{s * n + r}]" for r, s in upper if r != s})
@@ -182,17 +221,12 @@ def functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
         # parameter-only entries first (they depend on nothing else), then the rest in tape order
         checked = pivot_checks(dyn, pr) if fn == "forward_dynamics" and articulated else ([], [])
         order = tape.closure([e for _, e in picked] + checked[0])
-        fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0])]
-        rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
-        body = [pr.entry(tape, i) for i in fixed]
-        if fixed and rest:
-            body.append("/* from here on, terms that depend on the state */")
-        body += [pr.entry(tape, i) for i in rest] + checked[1]
+        body = entry_lines(tape, order, pr) + checked[1]
         for lhs, e in picked:
             body.append(f"{lhs} = {pr.doprint(e)};")
             if lhs in mirror:
                 body.append(f"{mirror[lhs]} = {lhs};")
-        ops = tape.operations([e for _, e in picked])
+        ops = tape.operations([e for _, e in picked], prepared is not None)
         local, tail = (), ()
         if fn == "forward_dynamics" and not articulated:
             local = (f"{config.real} A[{n * n}];", f"{config.real} b[{n}];", "int status;", "int i;")
@@ -205,8 +239,9 @@ def functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
                 "    qdd[i] = b[i];",
                 "}",
             )
-        pointers = tuple(a for a in args if a != "p" or params)
+        args = parameter_argument(args, prepared)
+        pointers = tuple(a for a in args if a not in ("p", ARG) or params)
         unused = tuple(a for a in args if a not in pointers)
         functions.append(Function(fn, doc, declarations(f"{name}_real", args, outs), pointers, tuple(body), ops,
-                                  unused, tail, local))
+                                  unused, tail, local, prepared is not None))
     return functions

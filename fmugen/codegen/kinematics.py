@@ -17,7 +17,8 @@ from ..derive import Dynamics
 from ..errors import DerivationError
 from ..model.names import c_stem
 from .config import CConfig
-from .functions import Function, argument_slots, declarations
+from .functions import ARG, Function, declarations, parameter_argument, printer_slots
+from .prepared import Prepared
 from .printer import CPrinter
 
 
@@ -46,7 +47,7 @@ def _body(dyn: Dynamics, printer: CPrinter, outputs: list[list[tuple[str, sp.Exp
             uses[i] = uses.get(i, 0) + 1
 
     def ordered(indices: list[int]) -> list[int]:  # parameter-only entries first, then the others
-        fixed = [i for i in indices if tape.is_parameter_only(tape.entries[i][0])]
+        fixed = [i for i in indices if tape.is_parameter_only(tape.entries[i][0]) and not printer.skips(tape, i)]
         return fixed + [i for i in indices if not tape.is_parameter_only(tape.entries[i][0])]
 
     n_frames = len(enums)
@@ -66,12 +67,14 @@ def _body(dyn: Dynamics, printer: CPrinter, outputs: list[list[tuple[str, sp.Exp
     return body
 
 
-def kinematics_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
-    """``frame_pose`` and ``frame_jacobian`` (none for a model without frames)."""
+def kinematics_functions(dyn: Dynamics, config: CConfig = CConfig(),
+                         prepared: Prepared | None = None) -> list[Function]:
+    """``frame_pose`` and ``frame_jacobian`` (none for a model without frames; reading the
+    prepared parameters ``w`` when ``prepared``)."""
     frames = dyn.program.frames
     if not frames or (config.functions and not {"frame_pose", "frame_jacobian"} & set(config.functions)):
         return []
-    printer = CPrinter(argument_slots(dyn), config)
+    printer = CPrinter(printer_slots(dyn, prepared), config, prepared)
     n, name = dyn.dof, dyn.name
     enums = [row["enum"] for row in frame_table(dyn)]
     tape = dyn.program.tape
@@ -88,10 +91,12 @@ def kinematics_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Fun
     ]
     out = []
     for fn, doc, args, outs, outputs in specs:
-        costliest = max((tape.operations([e for _, e in o]) for o in outputs), key=lambda c: c["adds"] + c["muls"])
-        pointers = tuple(a for a in args if a != "frame" and (a != "p" or dyn.parameters))
+        costliest = max((tape.operations([e for _, e in o], prepared is not None) for o in outputs),
+                        key=lambda c: c["adds"] + c["muls"])
+        args = parameter_argument(args, prepared)
+        pointers = tuple(a for a in args if a != "frame" and (a not in ("p", ARG) or dyn.parameters))
         unused = tuple(a for a in args if a not in pointers and a != "frame")
         body = _body(dyn, printer, outputs, enums)
         out.append(Function(fn, doc + "; counts for the costliest frame", declarations(f"{name}_real", args, outs),
-                                 pointers, tuple(body), costliest, unused))
+                                 pointers, tuple(body), costliest, unused, prepared=prepared is not None))
     return out

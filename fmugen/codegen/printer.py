@@ -15,6 +15,7 @@ from sympy.printing.c import C99CodePrinter
 from ..derive.tape import TapeSymbol
 from ..errors import DerivationError
 from .config import CConfig
+from .prepared import Prepared
 
 
 #: Each tape's printed entries, per (config, argument slots): every function, and every
@@ -34,7 +35,8 @@ class CPrinter(C99CodePrinter):
 
     type_literal_suffixes = {**C99CodePrinter.type_literal_suffixes, float32: "f"}
 
-    def __init__(self, slots: dict[sp.Symbol, str], config: CConfig = CConfig()) -> None:
+    def __init__(self, slots: dict[sp.Symbol, str], config: CConfig = CConfig(),
+                 prepared: Prepared | None = None) -> None:
         # terms in SymPy's canonical order; no math macros (M_PI, M_SQRT2, ... are not C99)
         settings: dict = {"strict": True, "order": "none", "math_macros": {}}
         if config.precision == "float":
@@ -42,7 +44,8 @@ class CPrinter(C99CodePrinter):
         super().__init__(settings)
         self.config = config
         self._slots = slots
-        self._key = (config, tuple(sorted((str(k), v) for k, v in slots.items())))
+        self.prepared = prepared
+        self._key = (config, prepared is not None, tuple(sorted((str(k), v) for k, v in slots.items())))
         self._tape: object = None
         self._lines: dict[int, str] = {}
 
@@ -56,11 +59,18 @@ class CPrinter(C99CodePrinter):
         if line is None:
             sym, rhs = tape.entries[i]
             line = self._lines[i] = f"const {self.config.real} {sym} = {self.doprint(rhs)};"
+        elif self.prepared is not None:
+            self.prepared.note(tape.entries[i][1])  # printed before: record what it reads all the same
         return line
+
+    def skips(self, tape, i: int) -> bool:
+        """Whether entry ``i`` is read from the prepared parameters instead of computed here."""
+        return self.prepared is not None and tape.is_parameter_only(tape.entries[i][0])
 
     def _print_Symbol(self, expr: sp.Symbol) -> str:
         if isinstance(expr, TapeSymbol):
-            return expr.name
+            member = self.prepared.member(expr) if self.prepared is not None else None
+            return member or expr.name
         try:
             return self._slots[expr]
         except KeyError:

@@ -11,12 +11,15 @@ from ..derive import Dynamics
 from ..derive.base import base_columns
 from ..derive.regressor import regressor
 from .config import CConfig
-from .functions import Function, argument_slots, declarations
+from .functions import ARG, Function, declarations, entry_lines, parameter_argument, printer_slots
+from .prepared import Prepared
 from .printer import CPrinter
 
 
-def regressor_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Function]:
-    """``regressor`` and ``base_regressor`` of a kinematic tree (none for a free Lagrangian)."""
+def regressor_functions(dyn: Dynamics, config: CConfig = CConfig(),
+                        prepared: Prepared | None = None) -> list[Function]:
+    """``regressor`` and ``base_regressor`` of a kinematic tree (none for a free Lagrangian;
+    reading the prepared parameters ``w`` when ``prepared``, which then learns their tape)."""
     if dyn.model.lagrangian is not None or not dyn.model.links:
         return []
     reg = regressor(dyn)
@@ -24,7 +27,9 @@ def regressor_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Func
     tape = reg.tape
     n, P = reg.Y.shape
     r = len(independent)
-    printer = CPrinter(argument_slots(dyn), config)
+    if prepared is not None:
+        prepared.add_tape(tape)
+    printer = CPrinter(printer_slots(dyn, prepared), config, prepared)
     params = dyn.parameters
     out = []
     for fn, cols, doc in (
@@ -37,19 +42,14 @@ def regressor_functions(dyn: Dynamics, config: CConfig = CConfig()) -> list[Func
         picked = [(f"{fn[0].upper()}[{k * len(cols) + a}]", reg.Y[k, j]) for k in range(n) for a, j in enumerate(cols)]
         name = "Y" if fn == "regressor" else "Yb"
         picked = [(lhs.replace(lhs.split("[")[0], name, 1), e) for lhs, e in picked]
-        order = tape.closure([e for _, e in picked])
-        fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0])]
-        rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
-        body = [printer.entry(tape, i) for i in fixed]
-        if fixed and rest:
-            body.append("/* from here on, terms that depend on the state */")
-        body += [printer.entry(tape, i) for i in rest]
+        body = entry_lines(tape, tape.closure([e for _, e in picked]), printer)
         body += [f"{lhs} = {printer.doprint(e)};" for lhs, e in picked]
-        args = ("p", "q", "qd", "qdd", name)
-        pointers = tuple(a for a in args if a != "p" or params)
+        args = parameter_argument(("p", "q", "qd", "qdd", name), prepared)
+        pointers = tuple(a for a in args if a not in ("p", ARG) or params)
         unused = tuple(a for a in args if a not in pointers)
         out.append(Function(fn, doc, declarations(f"{dyn.name}_real", args, (name,)), pointers, tuple(body),
-                            tape.operations([e for _, e in picked]), unused))
+                            tape.operations([e for _, e in picked], prepared is not None), unused,
+                            prepared=prepared is not None))
     return out
 
 

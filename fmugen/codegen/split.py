@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import heapq
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 from .functions import Function
 
@@ -227,7 +227,7 @@ def split_function(fn: Function, prefix: str, part_ops: int) -> Split | None:
         parts.append(Part(pname, decls, tuple(args), tuple(lines), sum(_ops(items[k][1]) for k in members)))
         body.append(f"{pname}({', '.join(args)});")
     local = fn.locals + ((f"{real} {SCRATCH}[{count}];",) if count else ())
-    new = Function(fn.name, fn.doc, fn.params, fn.pointers, tuple(body), fn.ops, fn.unused, fn.tail, local)
+    new = replace(fn, body=tuple(body), locals=local)
     return Split(new, tuple(parts), count)
 
 

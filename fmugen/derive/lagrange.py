@@ -27,6 +27,7 @@ import sympy as sp
 
 from ..errors import DerivationError
 from ..model import Model, Parameter, acceleration_symbols, coordinate_symbols
+from .articulated import force_input_symbols
 from .recursions import tree_program
 from .tape import Program, Tape
 
@@ -216,7 +217,10 @@ def _lagrangian_program(model: Model, q, qd, values) -> tuple[Program, sp.Matrix
     g = sp.Matrix([sp.diff(U, qi) for qi in q])
     outputs = {"M": M, "S": S, "c": c, "g": g, "tau": M * sp.Matrix(qdd) + c + g, "cg": c + g,
                "Q_ext": sp.zeros(n, 1), "T": sp.Matrix([T]), "U": sp.Matrix([U])}
-    return Program(Tape(()), outputs, qdd, ()), Q
+    # q, qd, qdd and the inputs vary: an entry recorded later (the derivatives) that reads them
+    # is not parameter-only
+    varying = (*q, *qd, *qdd, *force_input_symbols(n))
+    return Program(Tape(varying), outputs, qdd, ()), Q
 
 
 def _friction(model: Model, qd, values, guarded: bool = False) -> sp.Matrix:

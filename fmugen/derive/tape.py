@@ -114,6 +114,14 @@ class Tape:
         """The expression a tape symbol stands for (one level: in terms of earlier entries)."""
         return self.entries[self._position[sym]][1]
 
+    def owns(self, sym: sp.Symbol) -> bool:
+        """Whether ``sym`` is an entry of this tape."""
+        return sym in self._position
+
+    def position(self, sym: sp.Symbol) -> int:
+        """The index of entry ``sym`` in :attr:`entries`."""
+        return self._position[sym]
+
     def is_parameter_only(self, sym: sp.Symbol) -> bool:
         """Whether a tape symbol depends on the parameters only (not on q, qd, ...)."""
         return isinstance(sym, TapeSymbol) and sym not in self._varying
@@ -129,12 +137,14 @@ class Tape:
                 stack.extend(self._deps[i])
         return sorted(wanted)
 
-    def operations(self, exprs: list[sp.Expr]) -> dict[str, int]:
+    def operations(self, exprs: list[sp.Expr], prepared: bool = False) -> dict[str, int]:
         """Operation counts of evaluating ``exprs``: their tape closure and themselves.
 
         Besides ``adds``, ``muls`` and ``funcs`` the result holds ``parameter_ops``: the
         additions and multiplications of the parameter-only entries among them (work that a
-        fixed-parameter build folds into constants).
+        fixed-parameter build folds into constants). ``prepared``: those entries are computed
+        elsewhere, once per change of the parameters, and left out of ``adds``, ``muls`` and
+        ``funcs``.
         """
         order = self.closure(exprs)
         ops = count_operations(exprs)
@@ -143,9 +153,11 @@ class Tape:
             counts = self._counts.get(i)
             if counts is None:
                 counts = self._counts[i] = count_operations([self.entries[i][1]])
-            for key in ("adds", "muls", "funcs"):
-                ops[key] += counts[key]
-            if self.entries[i][0] not in self._varying:
+            varying = self.entries[i][0] in self._varying
+            if varying or not prepared:
+                for key in ("adds", "muls", "funcs"):
+                    ops[key] += counts[key]
+            if not varying:
                 fixed += counts["adds"] + counts["muls"]
         ops["parameter_ops"] = fixed
         return ops

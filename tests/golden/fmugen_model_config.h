@@ -73,13 +73,17 @@ static const fmugen_log_category FMUGEN_LOG_CATEGORIES[FMUGEN_N_LOG_CATEGORIES] 
     {"logAll", FMUGEN_LOG_MASK_ALL, "all of the above"}
 };
 
-#define FMUGEN_FORWARD_DYNAMICS pr_robot_forward_dynamics
-#define FMUGEN_ENERGY pr_robot_energy
-#define FMUGEN_MASS_MATRIX pr_robot_mass_matrix
-#define FMUGEN_FORWARD_DYNAMICS_DERIVATIVES pr_robot_forward_dynamics_derivatives
-#define FMUGEN_ENERGY_DERIVATIVES pr_robot_energy_derivatives
-/* (p, q, qd, u, phi, dphi_dq, dphi_dqd, dmom_dq): u holds all FMUGEN_NU inputs */
-#define FMUGEN_LAGRANGIAN_DERIVATIVES(p, q, qd, u, phi, a, b, c) ((void)(u), pr_robot_lagrangian_derivatives(p, q, qd, phi, a, b, c))
+/* the generated functions the runtime calls; each reads the parameters prepared by FMUGEN_PREPARE
+ * (the instance's `prepared`, refreshed whenever a parameter changes) */
+typedef pr_robot_prepared fmugen_prepared;
+#define FMUGEN_PREPARE pr_robot_prepare
+#define FMUGEN_FORWARD_DYNAMICS pr_robot_forward_dynamics_prepared
+#define FMUGEN_ENERGY pr_robot_energy_prepared
+#define FMUGEN_MASS_MATRIX pr_robot_mass_matrix_prepared
+#define FMUGEN_FORWARD_DYNAMICS_DERIVATIVES pr_robot_forward_dynamics_derivatives_prepared
+#define FMUGEN_ENERGY_DERIVATIVES pr_robot_energy_derivatives_prepared
+/* (w, q, qd, u, phi, dphi_dq, dphi_dqd, dmom_dq): u holds all FMUGEN_NU inputs */
+#define FMUGEN_LAGRANGIAN_DERIVATIVES(w, q, qd, u, phi, a, b, c) ((void)(u), pr_robot_lagrangian_derivatives_prepared(w, q, qd, phi, a, b, c))
 
 enum fmugen_value_reference {
     FMUGEN_VR_q_1 = 0,

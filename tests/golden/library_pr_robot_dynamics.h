@@ -49,49 +49,86 @@ enum pr_robot_frame {
 /* Fill p[PR_ROBOT_NP] with the model's default parameter values. */
 void pr_robot_default_parameters(pr_robot_real *p);
 
-/* inertia matrix M(q), n x n row-major (2 adds, 4 muls, 1 function calls) */
+/*
+ * The parameters prepared by pr_robot_prepare for the *_prepared functions: p, then the terms
+ * that depend on the parameters only (computed once per change of p instead of in every call).
+ * Fill it with pr_robot_prepare; the members after p are not part of the interface.
+ */
+typedef struct {
+    pr_robot_real p[6];
+    pr_robot_real x5;
+    pr_robot_real x8;
+    pr_robot_real x26;
+    pr_robot_real x88;
+    pr_robot_real x90;
+    pr_robot_real x91;
+    pr_robot_real x95;
+} pr_robot_prepared;
+
+/* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (4 adds, 6 muls, 0 function calls) */
+int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w);
+
+/* inertia matrix M(q), n x n row-major (0 adds, 1 muls, 1 function calls, the parameter-only terms read from w) */
+int pr_robot_mass_matrix_prepared(const pr_robot_prepared *w, const pr_robot_real *q, pr_robot_real *M);
+
+/* Christoffel factorization S(q, qd), n x n row-major; c = S qd (4 adds, 9 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_coriolis_matrix_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *S);
+
+/* Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd (6 adds, 16 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_coriolis_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *c);
+
+/* gravity terms g(q) = dU/dq (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
+int pr_robot_gravity_prepared(const pr_robot_prepared *w, const pr_robot_real *q, pr_robot_real *g);
+
+/* friction torques f(q, qd) (the model is M qdd + c + g + f = u) (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
+int pr_robot_friction_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *f);
+
+/* inverse dynamics tau = M qdd + c + g + f (11 adds, 21 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_inverse_dynamics_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *tau);
+
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (12 adds, 23 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
+
+/* kinetic energy T (links and rotors) and potential energy U (5 adds, 16 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
+
+/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (16 adds, 27 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_inverse_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *dtau_dq, pr_robot_real *dtau_dqd);
+
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (30 adds, 73 muls, 4 function calls, the parameter-only terms read from w) */
+int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
+
+/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (12 adds, 37 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq);
+
+/* pose of a frame in the base frame: rotation R (3 x 3 row-major, the frame's axes as columns) and origin x (m); frame is a PR_ROBOT_FRAME_* index; counts for the costliest frame (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
+int pr_robot_frame_pose_prepared(const pr_robot_prepared *w, const pr_robot_real *q, int frame, pr_robot_real *R, pr_robot_real *x);
+
+/* Jacobian of a frame, 6 x NQ row-major: angular velocity (rows 0-2, rad/s) then velocity of the frame's origin (rows 3-5, m/s) in base-frame axes per unit of qd; counts for the costliest frame (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
+int pr_robot_frame_jacobian_prepared(const pr_robot_prepared *w, const pr_robot_real *q, int frame, pr_robot_real *J);
+
+/* regressor Y (n x 20 row-major) with tau = Y pi at fext = 0; pi the standard parameters (per link XX XY XZ YY YZ ZZ MX MY MZ M about its joint frame, then the drives' Ia Fv Fc) (7 adds, 15 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_regressor_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *Y);
+
+/* base regressor Y_b (n x 4 row-major) with tau = Y_b pi_b at fext = 0: the independent columns of the regressor (6 adds, 13 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_base_regressor_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *Yb);
+
+/* The same functions of the parameters p: each prepares them first (the work of pr_robot_prepare
+   in every call; prepare once and call the *_prepared functions where speed matters). */
 int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robot_real *M);
-
-/* Christoffel factorization S(q, qd), n x n row-major; c = S qd (4 adds, 10 muls, 2 function calls) */
 int pr_robot_coriolis_matrix(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *S);
-
-/* Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd (6 adds, 17 muls, 2 function calls) */
 int pr_robot_coriolis(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *c);
-
-/* gravity terms g(q) = dU/dq (0 adds, 0 muls, 0 function calls) */
 int pr_robot_gravity(const pr_robot_real *p, const pr_robot_real *q, pr_robot_real *g);
-
-/* friction torques f(q, qd) (the model is M qdd + c + g + f = u) (0 adds, 0 muls, 0 function calls) */
 int pr_robot_friction(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *f);
-
-/* inverse dynamics tau = M qdd + c + g + f (12 adds, 24 muls, 2 function calls) */
 int pr_robot_inverse_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *tau);
-
-/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (15 adds, 29 muls, 2 function calls) */
 int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
-
-/* kinetic energy T (links and rotors) and potential energy U (6 adds, 19 muls, 2 function calls) */
 int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
-
-/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (16 adds, 28 muls, 2 function calls) */
 int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *dtau_dq, pr_robot_real *dtau_dqd);
-
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (32 adds, 76 muls, 4 function calls) */
 int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
-
-/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (13 adds, 40 muls, 2 function calls) */
 int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq);
-
-/* pose of a frame in the base frame: rotation R (3 x 3 row-major, the frame's axes as columns) and origin x (m); frame is a PR_ROBOT_FRAME_* index; counts for the costliest frame (0 adds, 0 muls, 0 function calls) */
 int pr_robot_frame_pose(const pr_robot_real *p, const pr_robot_real *q, int frame, pr_robot_real *R, pr_robot_real *x);
-
-/* Jacobian of a frame, 6 x NQ row-major: angular velocity (rows 0-2, rad/s) then velocity of the frame's origin (rows 3-5, m/s) in base-frame axes per unit of qd; counts for the costliest frame (0 adds, 0 muls, 0 function calls) */
 int pr_robot_frame_jacobian(const pr_robot_real *p, const pr_robot_real *q, int frame, pr_robot_real *J);
-
-/* regressor Y (n x 20 row-major) with tau = Y pi at fext = 0; pi the standard parameters (per link XX XY XZ YY YZ ZZ MX MY MZ M about its joint frame, then the drives' Ia Fv Fc) (7 adds, 15 muls, 2 function calls) */
 int pr_robot_regressor(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *Y);
-
-/* base regressor Y_b (n x 4 row-major) with tau = Y_b pi_b at fext = 0: the independent columns of the regressor (6 adds, 13 muls, 2 function calls) */
 int pr_robot_base_regressor(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *Yb);
 
 #ifdef __cplusplus

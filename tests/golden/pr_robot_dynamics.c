@@ -18,66 +18,84 @@ void pr_robot_default_parameters(pr_robot_real *p)
     p[PR_ROBOT_P_IC1] = 0.05;
 }
 
-/* inertia matrix M(q), n x n row-major */
-int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robot_real *M)
+/* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes */
+int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w)
 {
-    if (p == NULL || q == NULL || M == NULL) {
+    if (p == NULL || w == NULL) {
         return FMUGEN_ERR_NULL;
     }
+    w->p[0] = p[0];
+    w->p[1] = p[1];
+    w->p[2] = p[2];
+    w->p[3] = p[3];
+    w->p[4] = p[4];
+    w->p[5] = p[5];
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x26 = p[0] + p[1];
-    /* from here on, terms that depend on the state */
-    const double x1 = fmugen_sin(q[1]);
-    const double x9 = -x1*x5;
-    M[0] = x26;
-    M[1] = -x9;
-    M[2] = M[1];
-    M[3] = x8;
-    return FMUGEN_OK;
-}
-
-/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm */
-int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd)
-{
-    if (p == NULL || q == NULL || qd == NULL || u == NULL || qdd == NULL) {
-        return FMUGEN_ERR_NULL;
-    }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x88 = (1.0/x8);
     const double x90 = -x5*x88;
     const double x91 = p[1] + x5*x90;
     const double x95 = -p[1] + x91;
-    /* from here on, terms that depend on the state */
+    w->x5 = x5;
+    w->x8 = x8;
+    w->x26 = x26;
+    w->x88 = x88;
+    w->x90 = x90;
+    w->x91 = x91;
+    w->x95 = x95;
+    return FMUGEN_OK;
+}
+
+/* inertia matrix M(q), n x n row-major */
+int pr_robot_mass_matrix_prepared(const pr_robot_prepared *w, const pr_robot_real *q, pr_robot_real *M)
+{
+    if (w == NULL || q == NULL || M == NULL) {
+        return FMUGEN_ERR_NULL;
+    }
+    const double x1 = fmugen_sin(q[1]);
+    const double x9 = -x1*w->x5;
+    M[0] = w->x26;
+    M[1] = -x9;
+    M[2] = M[1];
+    M[3] = w->x8;
+    return FMUGEN_OK;
+}
+
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm */
+int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd)
+{
+    if (w == NULL || q == NULL || qd == NULL || u == NULL || qdd == NULL) {
+        return FMUGEN_ERR_NULL;
+    }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x11 = (x1*x1);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x36 = p[1]*x32;
+    const double x35 = w->p[1]*x31 - qd[1]*w->x5;
+    const double x36 = w->p[1]*x32;
     const double x68 = x31*x36 - x32*x35;
     const double x69 = -qd[1]*x36;
     const double x70 = qd[1]*x35;
     const double x77 = qd[1]*x32;
     const double x78 = -qd[1]*x31;
-    const double x81 = p[1]*x78;
+    const double x81 = w->p[1]*x78;
     const double x84 = x70 + x81;
     const double x89 = u[1] - x68;
-    const double x92 = x77*x91;
-    const double x94 = x89*x90 + x69 + x92;
-    const double x96 = x11*x95;
-    const double x99 = p[1] + x96;
+    const double x92 = x77*w->x91;
+    const double x94 = x89*w->x90 + x69 + x92;
+    const double x96 = x11*w->x95;
+    const double x99 = w->p[1] + x96;
     const double x101 = x0*x84 + x1*x94;
-    const double x103 = p[0] + x99;
+    const double x103 = w->p[0] + x99;
     const double x104 = (1.0/x103);
     const double x105 = u[0] + x101;
     const double x107 = x104*x105;
     const double x108 = -x1*x107;
     const double x110 = x108 + x77;
-    const double x112 = (x110*x5 + x89)*x88;
-    if (!(x103 > 0.0) || !isfinite(x103) || !(x8 > 0.0) || !isfinite(x8)) {
+    const double x112 = (x110*w->x5 + x89)*w->x88;
+    if (!(x103 > 0.0) || !isfinite(x103) || !(w->x8 > 0.0) || !isfinite(w->x8)) {
         return FMUGEN_ERR_NOT_PD;
     }
     qdd[0] = x107;
@@ -86,22 +104,19 @@ int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
 }
 
 /* kinetic energy T (links and rotors) and potential energy U */
-int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U)
+int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U)
 {
-    if (p == NULL || q == NULL || qd == NULL || T == NULL || U == NULL) {
+    if (w == NULL || q == NULL || qd == NULL || T == NULL || U == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
-    /* from here on, terms that depend on the state */
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
-    const double x33 = p[0]*qd[0];
-    const double x34 = qd[1]*x8 - x31*x5;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x36 = p[1]*x32;
+    const double x33 = w->p[0]*qd[0];
+    const double x34 = qd[1]*w->x8 - x31*w->x5;
+    const double x35 = w->p[1]*x31 - qd[1]*w->x5;
+    const double x36 = w->p[1]*x32;
     const double x87 = (1.0/2.0)*qd[0]*x33 + (1.0/2.0)*qd[1]*x34 + (1.0/2.0)*x31*x35 + (1.0/2.0)*x32*x36;
     *T = x87;
     *U = 0;
@@ -109,40 +124,36 @@ int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_rob
 }
 
 /* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) */
-int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du)
+int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du)
 {
     double qdd[2];
-    if (p == NULL || q == NULL || qd == NULL || u == NULL || dqdd_dq == NULL || dqdd_dqd == NULL || dqdd_du == NULL) {
+    if (w == NULL || q == NULL || qd == NULL || u == NULL || dqdd_dq == NULL || dqdd_dqd == NULL || dqdd_du == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
-    const double x26 = p[0] + p[1];
-    /* from here on, terms that depend on the state */
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x9 = -x1*x5;
+    const double x9 = -x1*w->x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x36 = p[1]*x32;
+    const double x35 = w->p[1]*x31 - qd[1]*w->x5;
+    const double x36 = w->p[1]*x32;
     const double x68 = x31*x36 - x32*x35;
     const double x69 = -qd[1]*x36;
     const double x70 = qd[1]*x35;
     const double x77 = qd[1]*x32;
     const double x78 = -qd[1]*x31;
-    const double x79 = -x5*x77;
-    const double x80 = p[1]*x77;
-    const double x81 = p[1]*x78;
+    const double x79 = -w->x5*x77;
+    const double x80 = w->p[1]*x77;
+    const double x81 = w->p[1]*x78;
     const double x82 = x68 + x79;
     const double x83 = x69 + x80;
     const double x84 = x70 + x81;
     const double x86 = x0*x84 + x1*x83;
-    const double d0 = (x26);
+    const double d0 = (w->x26);
     const double L0_0 = sqrt(d0);
     const double r0 = 1.0/L0_0;
     const double L1_0 = ((-x9))*r0;
-    const double d1 = (x8) - L1_0*L1_0;
+    const double d1 = (w->x8) - L1_0*L1_0;
     const double L1_1 = sqrt(d1);
     const double r1 = 1.0/L1_1;
     if (!(d0 > 0 && d1 > 0) || !isfinite(d0 + d1)) {
@@ -158,8 +169,8 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     }
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
-    const double x20 = -qd[1]*x5;
-    const double x43 = -p[1]*x31;
+    const double x20 = -qd[1]*w->x5;
+    const double x43 = -w->p[1]*x31;
     const double x44 = x35 + x43;
     const double x46 = -x44 + x20;
     const double x47 = x20 + x44;
@@ -169,12 +180,12 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     const double x62 = -qdd[0]*x0;
     const double x63 = qd[1]*x32 + x61;
     const double x64 = -qd[1]*x31 + x62;
-    const double x66 = p[1]*x63 - qdd[1]*x5;
-    const double x67 = p[1]*x64;
+    const double x66 = w->p[1]*x63 - qdd[1]*w->x5;
+    const double x67 = w->p[1]*x64;
     const double x72 = x66 + x69;
     const double x73 = x67 + x70;
-    const double x113 = -x5*x64;
-    const double x114 = -p[1]*x63;
+    const double x113 = -w->x5*x64;
+    const double x114 = -w->p[1]*x63;
     const double x115 = x31*x35 + x31*x43;
     const double x116 = -qd[1]*x43;
     const double x117 = x113 + x115;
@@ -227,30 +238,27 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
 }
 
 /* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) */
-int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq)
+int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq)
 {
-    if (p == NULL || q == NULL || qd == NULL || dT_dq == NULL || dT_dqd == NULL || dU_dq == NULL) {
+    if (w == NULL || q == NULL || qd == NULL || dT_dq == NULL || dT_dqd == NULL || dU_dq == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
-    /* from here on, terms that depend on the state */
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x9 = -x1*x5;
+    const double x9 = -x1*w->x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
-    const double x33 = p[0]*qd[0];
-    const double x34 = qd[1]*x8 - x31*x5;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x36 = p[1]*x32;
-    const double x42 = x32*x5;
-    const double x43 = -p[1]*x31;
+    const double x33 = w->p[0]*qd[0];
+    const double x34 = qd[1]*w->x8 - x31*w->x5;
+    const double x35 = w->p[1]*x31 - qd[1]*w->x5;
+    const double x36 = w->p[1]*x32;
+    const double x42 = x32*w->x5;
+    const double x43 = -w->p[1]*x31;
     const double x121 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x122 = -p[1]*x1;
-    const double x123 = -p[1]*x0;
-    const double x124 = (1.0/2.0)*x33 + (1.0/2.0)*p[0]*qd[0] + (1.0/2.0)*x122*x31 + (1.0/2.0)*x123*x32 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
-    const double x125 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*x8 - 1.0/2.0*x31*x5;
+    const double x122 = -w->p[1]*x1;
+    const double x123 = -w->p[1]*x0;
+    const double x124 = (1.0/2.0)*x33 + (1.0/2.0)*w->p[0]*qd[0] + (1.0/2.0)*x122*x31 + (1.0/2.0)*x123*x32 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
+    const double x125 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x31*w->x5;
     dT_dq[0] = 0;
     dT_dq[1] = x121;
     dT_dqd[0] = x124;
@@ -261,26 +269,24 @@ int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, 
 }
 
 /* phi = dL/dq + Q (friction; u excluded), its Jacobians in q and qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator */
-int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *phi, pr_robot_real *dphi_dq, pr_robot_real *dphi_dqd, pr_robot_real *dmom_dq)
+int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *phi, pr_robot_real *dphi_dq, pr_robot_real *dphi_dqd, pr_robot_real *dmom_dq)
 {
-    if (p == NULL || q == NULL || qd == NULL || phi == NULL || dphi_dq == NULL || dphi_dqd == NULL || dmom_dq == NULL) {
+    if (w == NULL || q == NULL || qd == NULL || phi == NULL || dphi_dq == NULL || dphi_dqd == NULL || dmom_dq == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    /* from here on, terms that depend on the state */
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x10 = x0*x5;
+    const double x10 = x0*w->x5;
     const double x31 = -qd[0]*x1;
     const double x32 = -qd[0]*x0;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x42 = x32*x5;
-    const double x43 = -p[1]*x31;
+    const double x35 = w->p[1]*x31 - qd[1]*w->x5;
+    const double x42 = x32*w->x5;
+    const double x43 = -w->p[1]*x31;
     const double x121 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x126 = -x31*x5;
+    const double x126 = -x31*w->x5;
     const double x127 = -((1.0/2.0)*x35 + (1.0/2.0)*x43)*x31 - 1.0/2.0*qd[1]*x126;
     const double x128 = (1.0/2.0)*qd[1]*x10 - 1.0/2.0*x0*x35 - 1.0/2.0*x0*x43;
-    const double x129 = -1.0/2.0*x42 - 1.0/2.0*x32*x5;
+    const double x129 = -1.0/2.0*x42 - 1.0/2.0*x32*w->x5;
     const double x130 = (1.0/2.0)*qd[1]*x10 - ((1.0/2.0)*x35 + (1.0/2.0)*x43)*x0;
     phi[0] = 0;
     phi[1] = x121;
@@ -297,4 +303,70 @@ int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real 
     dmom_dq[2] = 0;
     dmom_dq[3] = x129;
     return FMUGEN_OK;
+}
+
+/* inertia matrix M(q), n x n row-major, from p: prepares the parameters, then calls pr_robot_mass_matrix_prepared */
+int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robot_real *M)
+{
+    pr_robot_prepared w;
+    const int status = pr_robot_prepare(p, &w);
+    if (status != FMUGEN_OK) {
+        return status;
+    }
+    return pr_robot_mass_matrix_prepared(&w, q, M);
+}
+
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm, from p: prepares the parameters, then calls pr_robot_forward_dynamics_prepared */
+int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd)
+{
+    pr_robot_prepared w;
+    const int status = pr_robot_prepare(p, &w);
+    if (status != FMUGEN_OK) {
+        return status;
+    }
+    return pr_robot_forward_dynamics_prepared(&w, q, qd, u, qdd);
+}
+
+/* kinetic energy T (links and rotors) and potential energy U, from p: prepares the parameters, then calls pr_robot_energy_prepared */
+int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U)
+{
+    pr_robot_prepared w;
+    const int status = pr_robot_prepare(p, &w);
+    if (status != FMUGEN_OK) {
+        return status;
+    }
+    return pr_robot_energy_prepared(&w, q, qd, T, U);
+}
+
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves), from p: prepares the parameters, then calls pr_robot_forward_dynamics_derivatives_prepared */
+int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du)
+{
+    pr_robot_prepared w;
+    const int status = pr_robot_prepare(p, &w);
+    if (status != FMUGEN_OK) {
+        return status;
+    }
+    return pr_robot_forward_dynamics_derivatives_prepared(&w, q, qd, u, dqdd_dq, dqdd_dqd, dqdd_du);
+}
+
+/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g), from p: prepares the parameters, then calls pr_robot_energy_derivatives_prepared */
+int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq)
+{
+    pr_robot_prepared w;
+    const int status = pr_robot_prepare(p, &w);
+    if (status != FMUGEN_OK) {
+        return status;
+    }
+    return pr_robot_energy_derivatives_prepared(&w, q, qd, dT_dq, dT_dqd, dU_dq);
+}
+
+/* phi = dL/dq + Q (friction; u excluded), its Jacobians in q and qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator, from p: prepares the parameters, then calls pr_robot_lagrangian_derivatives_prepared */
+int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *phi, pr_robot_real *dphi_dq, pr_robot_real *dphi_dqd, pr_robot_real *dmom_dq)
+{
+    pr_robot_prepared w;
+    const int status = pr_robot_prepare(p, &w);
+    if (status != FMUGEN_OK) {
+        return status;
+    }
+    return pr_robot_lagrangian_derivatives_prepared(&w, q, qd, phi, dphi_dq, dphi_dqd, dmom_dq);
 }

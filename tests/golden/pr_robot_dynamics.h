@@ -49,22 +49,50 @@ enum pr_robot_frame {
 /* Fill p[PR_ROBOT_NP] with the model's default parameter values. */
 void pr_robot_default_parameters(pr_robot_real *p);
 
-/* inertia matrix M(q), n x n row-major (2 adds, 4 muls, 1 function calls) */
+/*
+ * The parameters prepared by pr_robot_prepare for the *_prepared functions: p, then the terms
+ * that depend on the parameters only (computed once per change of p instead of in every call).
+ * Fill it with pr_robot_prepare; the members after p are not part of the interface.
+ */
+typedef struct {
+    pr_robot_real p[6];
+    pr_robot_real x5;
+    pr_robot_real x8;
+    pr_robot_real x26;
+    pr_robot_real x88;
+    pr_robot_real x90;
+    pr_robot_real x91;
+    pr_robot_real x95;
+} pr_robot_prepared;
+
+/* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (4 adds, 6 muls, 0 function calls) */
+int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w);
+
+/* inertia matrix M(q), n x n row-major (0 adds, 1 muls, 1 function calls, the parameter-only terms read from w) */
+int pr_robot_mass_matrix_prepared(const pr_robot_prepared *w, const pr_robot_real *q, pr_robot_real *M);
+
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (12 adds, 23 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
+
+/* kinetic energy T (links and rotors) and potential energy U (5 adds, 16 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
+
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (30 adds, 73 muls, 4 function calls, the parameter-only terms read from w) */
+int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
+
+/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (12 adds, 37 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq);
+
+/* phi = dL/dq + Q (friction; u excluded), its Jacobians in q and qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator (10 adds, 33 muls, 2 function calls, the parameter-only terms read from w) */
+int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *phi, pr_robot_real *dphi_dq, pr_robot_real *dphi_dqd, pr_robot_real *dmom_dq);
+
+/* The same functions of the parameters p: each prepares them first (the work of pr_robot_prepare
+   in every call; prepare once and call the *_prepared functions where speed matters). */
 int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robot_real *M);
-
-/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (15 adds, 29 muls, 2 function calls) */
 int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
-
-/* kinetic energy T (links and rotors) and potential energy U (6 adds, 19 muls, 2 function calls) */
 int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
-
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (32 adds, 76 muls, 4 function calls) */
 int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
-
-/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (13 adds, 40 muls, 2 function calls) */
 int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq);
-
-/* phi = dL/dq + Q (friction; u excluded), its Jacobians in q and qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator (10 adds, 34 muls, 2 function calls) */
 int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *phi, pr_robot_real *dphi_dq, pr_robot_real *dphi_dqd, pr_robot_real *dmom_dq);
 
 #ifdef __cplusplus
