@@ -272,3 +272,48 @@ def test_steps_far_from_zero_that_the_time_resolves_are_fine(fmu, fmi_version):
     assert fmu_time(inst) == pytest.approx(1e6 + 1e-2, abs=1e-9)
     assert not np.isclose(inst.get("q[1]")[0], 1.0)
     inst.free()
+
+
+
+def _stepped(inst: Instance) -> np.ndarray:
+    """q and qd of the double pendulum after a 0.2 s step from where it is."""
+    inst.do_step(fmu_time(inst), 0.2)
+    return inst.get("q_1", "q_2", "qd_1", "qd_2")
+
+
+def test_a_parameter_set_after_initialization_reaches_the_dynamics(fmu, fmi_version):
+    """The functions read the parameters prepared when they were set (the runtime's
+    fmugen_prepare_parameters): m2 set after initialization moves the pendulum as m2 set before."""
+    path = fmu("double_pendulum", fmi_version)
+    before, after, default = (Instance(path, name) for name in ("before", "after", "default"))
+    try:
+        start(before, q_1=0.7, m2=3.0)
+        start(after, q_1=0.7)
+        after.set(m2=3.0)
+        start(default, q_1=0.7)
+        a, b, c = _stepped(before), _stepped(after), _stepped(default)
+        assert np.array_equal(a, b), (a, b)
+        assert not np.allclose(a, c)  # m2 matters to this motion
+    finally:
+        for inst in (before, after, default):
+            inst.free()
+
+
+def test_a_restored_state_brings_its_prepared_parameters_back(fmu, fmi_version):
+    """A state saved with m2 = 1 and restored after m2 = 3 steps with m2 = 1 again (the
+    prepared parameters are refreshed from the restored values, also through a blob)."""
+    path = fmu("double_pendulum", fmi_version)
+    inst = Instance(path)
+    try:
+        start(inst, q_1=0.7)
+        saved = inst.get_state()
+        reference = _stepped(inst)
+        for through_blob in (False, True):
+            inst.set_state(saved)
+            inst.set(m2=3.0)
+            assert not np.allclose(_stepped(inst), reference)
+            inst.set_state(inst.deserialize(inst.serialize(saved)) if through_blob else saved)
+            assert np.array_equal(_stepped(inst), reference)
+        inst.free_state(saved)
+    finally:
+        inst.free()

@@ -93,5 +93,8 @@ def test_operation_counts_are_reported_in_the_header():
     code = generate(dynamics("puma560"))
     header = code.files["puma560_dynamics.h"]
     ops = code.operations["mass_matrix"]
-    assert f"({ops['adds']} adds, {ops['muls']} muls, {ops['funcs']} function calls)" in header
+    assert f"({ops['adds']} adds, {ops['muls']} muls, {ops['funcs']} function calls, the parameter-only" in header
     assert ops["muls"] > 0
+    # the parameter-only terms are counted in the prepare function, not in the call
+    prepare = code.operations["prepare"]
+    assert prepare["adds"] + prepare["muls"] >= ops["parameter_ops"] > 0
