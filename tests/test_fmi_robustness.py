@@ -312,8 +312,11 @@ def test_a_restored_state_brings_its_prepared_parameters_back(fmu, fmi_version):
             inst.set_state(saved)
             inst.set(m2=3.0)
             assert not np.allclose(_stepped(inst), reference)
-            inst.set_state(inst.deserialize(inst.serialize(saved)) if through_blob else saved)
+            copy = inst.deserialize(inst.serialize(saved)) if through_blob else saved
+            inst.set_state(copy)
             assert np.array_equal(_stepped(inst), reference)
+            if through_blob:
+                inst.free_state(copy)
         inst.free_state(saved)
     finally:
         inst.free()

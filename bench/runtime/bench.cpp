@@ -181,10 +181,11 @@ int main(int argc, char **argv)
     }
     // fmugen
     std::vector<std::vector<double>> params;
-    for (int vi = 0; vi < N_VARIANTS; ++vi) params.emplace_back(std::max(VARIANTS[vi].np, 1));
+    for (int vi = 0; vi < N_VARIANTS; ++vi) params.emplace_back(std::max(VARIANTS[vi].nw, 1));
     for (int vi = 0; dynamics && vi < N_VARIANTS; ++vi) {
         const Variant &var = VARIANTS[vi];
         var.defaults(params[vi].data());
+        var.prepare(params[vi].data());
         double *P = params[vi].data();
         double dM = 0, dS = 0, dg = 0, dID = 0, dFD = 0, eFD = 0;
         for (int i = 0; i < n_check; ++i) {

@@ -43,10 +43,12 @@ static void add_derivative_tasks(const pin::Model &model, pin::Data &data, const
     int ref = -1;  // the build with parameters, whose friction Jacobians serve every build
     for (int vi = 0; vi < N_VARIANTS; ++vi) {
         const Variant &var = VARIANTS[vi];
-        params.emplace_back(std::max(var.np, 1));
+        params.emplace_back(std::max(var.nw, 1));
         var.defaults(params.back().data());
+        var.prepare(params.back().data());
         zeroed.push_back(params.back());
         for (int k = 0; k < var.n_friction; ++k) zeroed.back()[var.friction_parameters[k]] = 0.0;
+        var.prepare(zeroed.back().data());
         if (ref < 0 && var.np > 0) ref = vi;
         auto b = std::make_shared<DerivativeBuffers>();
         b->dq.resize(n, n); b->dv.resize(n, n); b->du.resize(n, var.nu); b->Y.resize(n, var.nY); b->Yb.resize(n, var.nYb);

@@ -6,11 +6,15 @@
 extern "C" {
 #endif
 
-/* fmugen's generated functions: symbolic or fixed parameters */
+/* fmugen's generated functions: symbolic or fixed parameters. Each takes the prepared parameters
+   w (the model's <name>_prepared, nw doubles: p first), filled in place by prepare(w) from p =
+   w[0..np) once per change of p, and calls the model's <name>_<function>_prepared. */
 typedef struct {
     const char *name;
     int np;
+    int nw;
     void (*defaults)(double *);
+    void (*prepare)(double *);
     int (*M)(const double *, const double *, double *);
     int (*S)(const double *, const double *, const double *, double *);
     int (*g)(const double *, const double *, double *);
