@@ -32,6 +32,11 @@ into the frame of an ancestor ``k``:
   derivative of ``U = -g . (first moment of the tree)``.
 * inverse dynamics and ``c`` by Newton-Euler (equal to ``M qdd + S qd + g``).
 
+The bodies are regrouped first (:mod:`fmugen.derive.regroup`): the parts of a body its joint
+cannot move are carried to the parent or, at the base, dropped, which leaves every result above
+unchanged and shortens them; U gets the dropped part's constant back, so it stays exact. (The
+regressor records the recursions again with the links' own bodies.)
+
 A coordinate may drive several joints (mimic joints, ``x_j = n_j q_c + o_j``): the results
 per joint are contracted with the multipliers, ``M_q = N^T M_x N`` and likewise S, g, tau.
 """
@@ -43,6 +48,7 @@ from ..errors import DerivationError
 from ..model import Frame, Model, acceleration_symbols
 from .articulated import articulated_body, force_input_symbols, representable
 from .joints import joint_tree, snapped
+from .regroup import regroup
 from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot
 from .tape import KinematicFrame, Program, Tape
 
@@ -62,7 +68,8 @@ def _zero() -> Spatial:
 class _Tree:
     """The joints of a model on one tape, and the recursions over them (per joint, not per coordinate)."""
 
-    def __init__(self, model: Model, q, qd, qdd, values: dict | None, force_symbols: list) -> None:
+    def __init__(self, model: Model, q, qd, qdd, values: dict | None, force_symbols: list,
+                 regrouped: bool = False) -> None:
         self.model, self.values = model, values
         self.joints = joint_tree(model, values)
         self.t = t = Tape([*q, *qd, *qdd, *force_symbols, *force_input_symbols(len(q))])
@@ -70,7 +77,10 @@ class _Tree:
         self.maps = [JointMap(t, j, q[j.coordinate]) for j in self.joints]
         self.xd = [t(j.multiplier * qd[j.coordinate]) for j in self.joints]
         self.xdd = [t(j.multiplier * qdd[j.coordinate]) for j in self.joints]
-        self.bodies = [record_body(t, j.body) for j in self.joints]
+        # the regrouped bodies (same dynamics, fewer parameters) or the links' own (the regressor's)
+        grouped = regroup(self.joints, self.gravity) if regrouped else None
+        self.bodies = [record_body(t, b) for b in (grouped.bodies if grouped else [j.body for j in self.joints])]
+        self.dropped = list(grouped.dropped) if grouped else list(ZERO3)  # first moment dropped at the base
         self.down = range(len(self.joints))  # parents before children
         self.up = range(len(self.joints) - 1, -1, -1)
 
@@ -154,7 +164,7 @@ class _Tree:
             else:
                 out.append(t(-self.Ic[i].m * g_after[i][2]))
         U = -sum((dot(self.gravity, self.maps[i].inertia_up(self.Ic[i]).h) for i in self.down
-                  if self.joints[i].parent < 0), sp.S.Zero)
+                  if self.joints[i].parent < 0), dot(self.gravity, self.dropped))
         return out, t(U)
 
     def newton_euler(self, with_qdd: bool, with_gravity: bool) -> list:
@@ -276,7 +286,7 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
         force_symbols += [sp.Symbol(f"F_{force.name}_{i}") for i in (1, 2, 3)]
         if force.moment:
             force_symbols += [sp.Symbol(f"M_{force.name}_{i}") for i in (1, 2, 3)]
-    tree = _Tree(model, q, qd, qdd, values, force_symbols)
+    tree = _Tree(model, q, qd, qdd, values, force_symbols, regrouped=True)
     t, joints = tree.t, tree.joints
     tree.composites()
     tree.velocities()
