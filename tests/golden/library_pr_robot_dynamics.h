@@ -52,10 +52,10 @@ void pr_robot_default_parameters(pr_robot_real *p);
 /* inertia matrix M(q), n x n row-major (2 adds, 4 muls, 1 function calls) */
 int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robot_real *M);
 
-/* Christoffel factorization S(q, qd), n x n row-major; c = S qd (4 adds, 10 muls, 2 function calls) */
+/* Christoffel factorization S(q, qd), n x n row-major; c = S qd (0 adds, 5 muls, 1 function calls) */
 int pr_robot_coriolis_matrix(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *S);
 
-/* Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd (6 adds, 17 muls, 2 function calls) */
+/* Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd (1 adds, 8 muls, 1 function calls) */
 int pr_robot_coriolis(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *c);
 
 /* gravity terms g(q) = dU/dq (0 adds, 0 muls, 0 function calls) */
@@ -64,22 +64,22 @@ int pr_robot_gravity(const pr_robot_real *p, const pr_robot_real *q, pr_robot_re
 /* friction torques f(q, qd) (the model is M qdd + c + g + f = u) (0 adds, 0 muls, 0 function calls) */
 int pr_robot_friction(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *f);
 
-/* inverse dynamics tau = M qdd + c + g + f (12 adds, 24 muls, 2 function calls) */
+/* inverse dynamics tau = M qdd + c + g + f (7 adds, 15 muls, 2 function calls) */
 int pr_robot_inverse_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *tau);
 
-/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (15 adds, 29 muls, 2 function calls) */
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (9 adds, 22 muls, 2 function calls) */
 int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
 
-/* kinetic energy T (links and rotors) and potential energy U (6 adds, 19 muls, 2 function calls) */
+/* kinetic energy T (links and rotors) and potential energy U (5 adds, 14 muls, 1 function calls) */
 int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
 
-/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (16 adds, 28 muls, 2 function calls) */
+/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (3 adds, 13 muls, 2 function calls) */
 int pr_robot_inverse_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *dtau_dq, pr_robot_real *dtau_dqd);
 
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (32 adds, 76 muls, 4 function calls) */
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (15 adds, 53 muls, 4 function calls) */
 int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
 
-/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (13 adds, 40 muls, 2 function calls) */
+/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (9 adds, 27 muls, 2 function calls) */
 int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq);
 
 /* pose of a frame in the base frame: rotation R (3 x 3 row-major, the frame's axes as columns) and origin x (m); frame is a PR_ROBOT_FRAME_* index; counts for the costliest frame (0 adds, 0 muls, 0 function calls) */

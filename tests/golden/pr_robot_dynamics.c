@@ -24,16 +24,16 @@ int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robo
     if (p == NULL || q == NULL || M == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
-    const double x26 = p[0] + p[1];
+    const double x2 = p[0] + p[1];
+    const double x3 = -p[3]*p[1];
+    const double x5 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
     const double x1 = fmugen_sin(q[1]);
-    const double x9 = -x1*x5;
-    M[0] = x26;
-    M[1] = -x9;
+    const double x6 = -x1*x3;
+    M[0] = x2;
+    M[1] = -x6;
     M[2] = M[1];
-    M[3] = x8;
+    M[3] = x5;
     return FMUGEN_OK;
 }
 
@@ -43,45 +43,38 @@ int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, co
     if (p == NULL || q == NULL || qd == NULL || u == NULL || qdd == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
-    const double x88 = (1.0/x8);
-    const double x90 = -x5*x88;
-    const double x91 = p[1] + x5*x90;
-    const double x95 = -p[1] + x91;
+    const double x2 = p[0] + p[1];
+    const double x3 = -p[3]*p[1];
+    const double x5 = p[4] + p[1]*(p[3]*p[3]);
+    const double x59 = (1.0/x5);
+    const double x61 = -x3*x59;
+    const double x62 = x3*x61;
     /* from here on, terms that depend on the state */
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x11 = (x1*x1);
-    const double x31 = -qd[0]*x1;
-    const double x32 = -qd[0]*x0;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x36 = p[1]*x32;
-    const double x68 = x31*x36 - x32*x35;
-    const double x69 = -qd[1]*x36;
-    const double x70 = qd[1]*x35;
-    const double x77 = qd[1]*x32;
-    const double x78 = -qd[1]*x31;
-    const double x81 = p[1]*x78;
-    const double x84 = x70 + x81;
-    const double x89 = u[1] - x68;
-    const double x92 = x77*x91;
-    const double x94 = x89*x90 + x69 + x92;
-    const double x96 = x11*x95;
-    const double x99 = p[1] + x96;
-    const double x101 = x0*x84 + x1*x94;
-    const double x103 = p[0] + x99;
-    const double x104 = (1.0/x103);
-    const double x105 = u[0] + x101;
-    const double x107 = x104*x105;
-    const double x108 = -x1*x107;
-    const double x110 = x108 + x77;
-    const double x112 = (x110*x5 + x89)*x88;
-    if (!(x103 > 0.0) || !isfinite(x103) || !(x8 > 0.0) || !isfinite(x8)) {
+    const double x8 = (x1*x1);
+    const double x15 = -qd[1]*x3;
+    const double x22 = -qd[0]*x0;
+    const double x46 = -x15*x22;
+    const double x47 = qd[1]*x15;
+    const double x52 = qd[1]*x22;
+    const double x60 = u[1] - x46;
+    const double x63 = x52*x62;
+    const double x65 = x60*x61 + x63;
+    const double x66 = x62*x8;
+    const double x70 = x0*x47 + x1*x65;
+    const double x72 = x2 + x66;
+    const double x73 = (1.0/x72);
+    const double x74 = u[0] + x70;
+    const double x76 = x73*x74;
+    const double x77 = -x1*x76;
+    const double x79 = x52 + x77;
+    const double x81 = (x3*x79 + x60)*x59;
+    if (!(x72 > 0.0) || !isfinite(x72) || !(x5 > 0.0) || !isfinite(x5)) {
         return FMUGEN_ERR_NOT_PD;
     }
-    qdd[0] = x107;
-    qdd[1] = x112;
+    qdd[0] = x76;
+    qdd[1] = x81;
     return FMUGEN_OK;
 }
 
@@ -91,19 +84,17 @@ int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_rob
     if (p == NULL || q == NULL || qd == NULL || T == NULL || U == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
+    const double x2 = p[0] + p[1];
+    const double x3 = -p[3]*p[1];
+    const double x5 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
-    const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x31 = -qd[0]*x1;
-    const double x32 = -qd[0]*x0;
-    const double x33 = p[0]*qd[0];
-    const double x34 = qd[1]*x8 - x31*x5;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x36 = p[1]*x32;
-    const double x87 = (1.0/2.0)*qd[0]*x33 + (1.0/2.0)*qd[1]*x34 + (1.0/2.0)*x31*x35 + (1.0/2.0)*x32*x36;
-    *T = x87;
+    const double x15 = -qd[1]*x3;
+    const double x21 = -qd[0]*x1;
+    const double x23 = qd[0]*x2;
+    const double x24 = qd[1]*x5 - x21*x3;
+    const double x58 = (1.0/2.0)*qd[0]*x23 + (1.0/2.0)*qd[1]*x24 + (1.0/2.0)*x15*x21;
+    *T = x58;
     *U = 0;
     return FMUGEN_OK;
 }
@@ -115,42 +106,34 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     if (p == NULL || q == NULL || qd == NULL || u == NULL || dqdd_dq == NULL || dqdd_dqd == NULL || dqdd_du == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
-    const double x26 = p[0] + p[1];
+    const double x2 = p[0] + p[1];
+    const double x3 = -p[3]*p[1];
+    const double x5 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x9 = -x1*x5;
-    const double x31 = -qd[0]*x1;
-    const double x32 = -qd[0]*x0;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x36 = p[1]*x32;
-    const double x68 = x31*x36 - x32*x35;
-    const double x69 = -qd[1]*x36;
-    const double x70 = qd[1]*x35;
-    const double x77 = qd[1]*x32;
-    const double x78 = -qd[1]*x31;
-    const double x79 = -x5*x77;
-    const double x80 = p[1]*x77;
-    const double x81 = p[1]*x78;
-    const double x82 = x68 + x79;
-    const double x83 = x69 + x80;
-    const double x84 = x70 + x81;
-    const double x86 = x0*x84 + x1*x83;
-    const double d0 = (x26);
+    const double x6 = -x1*x3;
+    const double x15 = -qd[1]*x3;
+    const double x22 = -qd[0]*x0;
+    const double x46 = -x15*x22;
+    const double x47 = qd[1]*x15;
+    const double x52 = qd[1]*x22;
+    const double x54 = -x3*x52;
+    const double x55 = x46 + x54;
+    const double x57 = x0*x47;
+    const double d0 = (x2);
     const double L0_0 = sqrt(d0);
     const double r0 = 1.0/L0_0;
-    const double L1_0 = ((-x9))*r0;
-    const double d1 = (x8) - L1_0*L1_0;
+    const double L1_0 = ((-x6))*r0;
+    const double d1 = (x5) - L1_0*L1_0;
     const double L1_1 = sqrt(d1);
     const double r1 = 1.0/L1_1;
     if (!(d0 > 0 && d1 > 0) || !isfinite(d0 + d1)) {
         return FMUGEN_ERR_NOT_PD;
     }
     {
-        const double z0 = ((u[0] + x86))*r0;
-        const double z1 = ((u[1] - x82) - L1_0*z0)*r1;
+        const double z0 = ((u[0] + x57))*r0;
+        const double z1 = ((u[1] - x55) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         qdd[1] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -158,50 +141,34 @@ int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot
     }
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
-    const double x20 = -qd[1]*x5;
-    const double x43 = -p[1]*x31;
-    const double x44 = x35 + x43;
-    const double x46 = -x44 + x20;
-    const double x47 = x20 + x44;
-    const double x49 = x0*x46;
-    const double x51 = x0*x47;
-    const double x61 = -qdd[0]*x1;
-    const double x62 = -qdd[0]*x0;
-    const double x63 = qd[1]*x32 + x61;
-    const double x64 = -qd[1]*x31 + x62;
-    const double x66 = p[1]*x63 - qdd[1]*x5;
-    const double x67 = p[1]*x64;
-    const double x72 = x66 + x69;
-    const double x73 = x67 + x70;
-    const double x113 = -x5*x64;
-    const double x114 = -p[1]*x63;
-    const double x115 = x31*x35 + x31*x43;
-    const double x116 = -qd[1]*x43;
-    const double x117 = x113 + x115;
-    const double x118 = x116 + x67;
-    const double x119 = -x69 + x114;
-    const double x120 = x0*x119 + x0*x72 + x1*x118 - x1*x73;
+    const double x21 = -qd[0]*x1;
+    const double x29 = 2*x15;
+    const double x31 = x0*x29;
+    const double x41 = -qdd[0]*x0;
+    const double x43 = -qd[1]*x21 + x41;
+    const double x45 = -qdd[1]*x3;
+    const double x49 = x0*x45 - x1*x47;
+    const double x82 = -x3*x43;
+    const double x83 = x15*x21;
+    const double x84 = x82 + x83;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
-        const double z0 = ((x120))*r0;
-        const double z1 = ((-x117) - L1_0*z0)*r1;
+        const double z0 = ((x49))*r0;
+        const double z1 = ((-x84) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
         dqdd_dq[1] = w0;
     }
     {
-        const double z1 = ((x49))*r1;
-        const double w1 = (z1)*r1;
-        dqdd_dqd[2] = w1;
-        const double w0 = (-(L1_0*w1))*r0;
-        dqdd_dqd[0] = w0;
+        dqdd_dqd[2] = 0.0;
+        dqdd_dqd[0] = 0.0;
     }
     {
-        const double z0 = ((x51))*r0;
+        const double z0 = ((x31))*r0;
         const double z1 = (-(L1_0*z0))*r1;
         const double w1 = (z1)*r1;
         dqdd_dqd[3] = w1;
@@ -232,29 +199,26 @@ int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, 
     if (p == NULL || q == NULL || qd == NULL || dT_dq == NULL || dT_dqd == NULL || dU_dq == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
-    const double x8 = p[4] + p[1]*(p[3]*p[3]);
+    const double x2 = p[0] + p[1];
+    const double x3 = -p[3]*p[1];
+    const double x5 = p[4] + p[1]*(p[3]*p[3]);
     /* from here on, terms that depend on the state */
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x9 = -x1*x5;
-    const double x31 = -qd[0]*x1;
-    const double x32 = -qd[0]*x0;
-    const double x33 = p[0]*qd[0];
-    const double x34 = qd[1]*x8 - x31*x5;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x36 = p[1]*x32;
-    const double x42 = x32*x5;
-    const double x43 = -p[1]*x31;
-    const double x121 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x122 = -p[1]*x1;
-    const double x123 = -p[1]*x0;
-    const double x124 = (1.0/2.0)*x33 + (1.0/2.0)*p[0]*qd[0] + (1.0/2.0)*x122*x31 + (1.0/2.0)*x123*x32 - 1.0/2.0*qd[1]*x9 - 1.0/2.0*x0*x36 - 1.0/2.0*x1*x35;
-    const double x125 = (1.0/2.0)*x34 + (1.0/2.0)*qd[1]*x8 - 1.0/2.0*x31*x5;
+    const double x6 = -x1*x3;
+    const double x15 = -qd[1]*x3;
+    const double x21 = -qd[0]*x1;
+    const double x22 = -qd[0]*x0;
+    const double x23 = qd[0]*x2;
+    const double x24 = qd[1]*x5 - x21*x3;
+    const double x27 = x22*x3;
+    const double x85 = (1.0/2.0)*x15*x22 - 1.0/2.0*qd[1]*x27;
+    const double x86 = (1.0/2.0)*x23 + (1.0/2.0)*qd[0]*x2 - 1.0/2.0*qd[1]*x6 - 1.0/2.0*x1*x15;
+    const double x87 = (1.0/2.0)*x24 + (1.0/2.0)*qd[1]*x5 - 1.0/2.0*x21*x3;
     dT_dq[0] = 0;
-    dT_dq[1] = x121;
-    dT_dqd[0] = x124;
-    dT_dqd[1] = x125;
+    dT_dq[1] = x85;
+    dT_dqd[0] = x86;
+    dT_dqd[1] = x87;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;
@@ -266,35 +230,33 @@ int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real 
     if (p == NULL || q == NULL || qd == NULL || phi == NULL || dphi_dq == NULL || dphi_dqd == NULL || dmom_dq == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x5 = -p[3]*p[1];
+    const double x3 = -p[3]*p[1];
     /* from here on, terms that depend on the state */
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x10 = x0*x5;
-    const double x31 = -qd[0]*x1;
-    const double x32 = -qd[0]*x0;
-    const double x35 = p[1]*x31 - qd[1]*x5;
-    const double x42 = x32*x5;
-    const double x43 = -p[1]*x31;
-    const double x121 = (1.0/2.0)*x32*x35 + (1.0/2.0)*x32*x43 - 1.0/2.0*qd[1]*x42;
-    const double x126 = -x31*x5;
-    const double x127 = -((1.0/2.0)*x35 + (1.0/2.0)*x43)*x31 - 1.0/2.0*qd[1]*x126;
-    const double x128 = (1.0/2.0)*qd[1]*x10 - 1.0/2.0*x0*x35 - 1.0/2.0*x0*x43;
-    const double x129 = -1.0/2.0*x42 - 1.0/2.0*x32*x5;
-    const double x130 = (1.0/2.0)*qd[1]*x10 - ((1.0/2.0)*x35 + (1.0/2.0)*x43)*x0;
+    const double x7 = x0*x3;
+    const double x15 = -qd[1]*x3;
+    const double x21 = -qd[0]*x1;
+    const double x22 = -qd[0]*x0;
+    const double x27 = x22*x3;
+    const double x85 = (1.0/2.0)*x15*x22 - 1.0/2.0*qd[1]*x27;
+    const double x88 = -x21*x3;
+    const double x89 = -1.0/2.0*qd[1]*x88 - 1.0/2.0*x15*x21;
+    const double x90 = (1.0/2.0)*qd[1]*x7 - 1.0/2.0*x0*x15;
+    const double x91 = -1.0/2.0*x27 - 1.0/2.0*x22*x3;
     phi[0] = 0;
-    phi[1] = x121;
+    phi[1] = x85;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;
-    dphi_dq[3] = x127;
+    dphi_dq[3] = x89;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
-    dphi_dqd[2] = x130;
-    dphi_dqd[3] = x129;
+    dphi_dqd[2] = x90;
+    dphi_dqd[3] = x91;
     dmom_dq[0] = 0;
-    dmom_dq[1] = x128;
+    dmom_dq[1] = x90;
     dmom_dq[2] = 0;
-    dmom_dq[3] = x129;
+    dmom_dq[3] = x91;
     return FMUGEN_OK;
 }

@@ -52,19 +52,19 @@ void pr_robot_default_parameters(pr_robot_real *p);
 /* inertia matrix M(q), n x n row-major (2 adds, 4 muls, 1 function calls) */
 int pr_robot_mass_matrix(const pr_robot_real *p, const pr_robot_real *q, pr_robot_real *M);
 
-/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (15 adds, 29 muls, 2 function calls) */
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (9 adds, 22 muls, 2 function calls) */
 int pr_robot_forward_dynamics(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
 
-/* kinetic energy T (links and rotors) and potential energy U (6 adds, 19 muls, 2 function calls) */
+/* kinetic energy T (links and rotors) and potential energy U (5 adds, 14 muls, 1 function calls) */
 int pr_robot_energy(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
 
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (32 adds, 76 muls, 4 function calls) */
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (15 adds, 53 muls, 4 function calls) */
 int pr_robot_forward_dynamics_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
 
-/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (13 adds, 40 muls, 2 function calls) */
+/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (9 adds, 27 muls, 2 function calls) */
 int pr_robot_energy_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq);
 
-/* phi = dL/dq + Q (friction; u excluded), its Jacobians in q and qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator (10 adds, 34 muls, 2 function calls) */
+/* phi = dL/dq + Q (friction; u excluded), its Jacobians in q and qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator (4 adds, 22 muls, 2 function calls) */
 int pr_robot_lagrangian_derivatives(const pr_robot_real *p, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *phi, pr_robot_real *dphi_dq, pr_robot_real *dphi_dqd, pr_robot_real *dmom_dq);
 
 #ifdef __cplusplus
