@@ -97,10 +97,10 @@ def test_regrouped_results_equal_the_reference(case):
     name, model, dyn, ref = case
     program = dyn.program
     for q, qd, qdd, u, fext in states(dyn):
-        env = {**{s: sp.Float(v) for s, v in model.defaults().items()},
-               **dict(zip(dyn.q, map(sp.Float, q))), **dict(zip(dyn.qd, map(sp.Float, qd))),
-               **dict(zip(program.qdd, map(sp.Float, qdd))), **dict(zip(force_input_symbols(dyn.dof), map(sp.Float, u))),
-               **dict(zip(program.inputs, map(sp.Float, fext)))}
+        numbers = [(dyn.q, q), (dyn.qd, qd), (program.qdd, qdd), (force_input_symbols(dyn.dof), u),
+                   (program.inputs, fext)]
+        env = {s: sp.Float(v) for s, v in model.defaults().items()}
+        env.update({s: sp.Float(v) for symbols, values in numbers for s, v in zip(symbols, values)})
         out = evaluate(program, env, ("M", "S", "g", "T", "U", "tau", "Q", "qdd", "pivots"))
         M, S, g = ref["M"](q), ref["S"](q, qd), np.ravel(ref["g"](q))
         np.testing.assert_allclose(out["M"], M, rtol=TOL, atol=TOL)
