@@ -56,25 +56,24 @@ void pr_robot_default_parameters(pr_robot_real *p);
  */
 typedef struct {
     pr_robot_real p[6];
+    pr_robot_real x2;
+    pr_robot_real x3;
     pr_robot_real x5;
-    pr_robot_real x8;
-    pr_robot_real x26;
-    pr_robot_real x88;
-    pr_robot_real x90;
-    pr_robot_real x91;
-    pr_robot_real x95;
+    pr_robot_real x59;
+    pr_robot_real x61;
+    pr_robot_real x62;
 } pr_robot_prepared;
 
-/* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (4 adds, 6 muls, 0 function calls) */
+/* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (2 adds, 6 muls, 0 function calls) */
 int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w);
 
 /* inertia matrix M(q), n x n row-major (0 adds, 1 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_mass_matrix_prepared(const pr_robot_prepared *w, const pr_robot_real *q, pr_robot_real *M);
 
-/* Christoffel factorization S(q, qd), n x n row-major; c = S qd (4 adds, 9 muls, 2 function calls, the parameter-only terms read from w) */
+/* Christoffel factorization S(q, qd), n x n row-major; c = S qd (0 adds, 4 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_coriolis_matrix_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *S);
 
-/* Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd (6 adds, 16 muls, 2 function calls, the parameter-only terms read from w) */
+/* Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd (1 adds, 7 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_coriolis_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *c);
 
 /* gravity terms g(q) = dU/dq (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
@@ -83,22 +82,22 @@ int pr_robot_gravity_prepared(const pr_robot_prepared *w, const pr_robot_real *q
 /* friction torques f(q, qd) (the model is M qdd + c + g + f = u) (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
 int pr_robot_friction_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *f);
 
-/* inverse dynamics tau = M qdd + c + g + f (11 adds, 21 muls, 2 function calls, the parameter-only terms read from w) */
+/* inverse dynamics tau = M qdd + c + g + f (5 adds, 12 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_inverse_dynamics_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *tau);
 
-/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (12 adds, 23 muls, 2 function calls, the parameter-only terms read from w) */
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (7 adds, 16 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
 
-/* kinetic energy T (links and rotors) and potential energy U (5 adds, 16 muls, 2 function calls, the parameter-only terms read from w) */
+/* kinetic energy T (links and rotors) and potential energy U (3 adds, 11 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
 
-/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (16 adds, 27 muls, 2 function calls, the parameter-only terms read from w) */
+/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (3 adds, 12 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_inverse_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *dtau_dq, pr_robot_real *dtau_dqd);
 
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (30 adds, 73 muls, 4 function calls, the parameter-only terms read from w) */
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (13 adds, 50 muls, 4 function calls, the parameter-only terms read from w) */
 int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
 
-/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (12 adds, 37 muls, 2 function calls, the parameter-only terms read from w) */
+/* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (7 adds, 24 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq);
 
 /* pose of a frame in the base frame: rotation R (3 x 3 row-major, the frame's axes as columns) and origin x (m); frame is a PR_ROBOT_FRAME_* index; counts for the costliest frame (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
