@@ -154,11 +154,11 @@ def glue(variants: list[Variant], casadi: list[tuple[str, str]]) -> str:
         for f, inputs, outputs in PREPARED_ARGUMENTS:
             args = inputs + outputs
             params = ", ".join([f"const double *{a}" for a in inputs] + [f"double *{a}" for a in outputs])
-            lines.append(f"static int bench_{v.name}_{f}(const double *w, {params}) "
+            lines.append(f"static int call_{v.name}_{f}(const double *w, {params}) "
                          f"{{ return {v.name}_{f}_prepared((const {v.name}_prepared *)w, {', '.join(args)}); }}")
     lines += ["const Variant VARIANTS[] = {"]
     for v in variants:
-        fns = ", ".join(f"bench_{v.name}_{f}" for f, *_ in PREPARED_ARGUMENTS)
+        fns = ", ".join(f"call_{v.name}_{f}" for f, *_ in PREPARED_ARGUMENTS)
         lines.append(f'    {{"{v.label}", {v.np}, (int)(sizeof({v.name}_prepared) / sizeof(double)), '
                      f'{v.name}_default_parameters, bench_{v.name}_prepare, {fns}, {v.nu}, {v.nY}, {v.nYb}, '
                      f'bench_{v.name}_pin_columns, bench_{v.name}_base_columns, bench_{v.name}_friction, {len(v.friction)}}},')
