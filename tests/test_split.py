@@ -28,7 +28,7 @@ from fmugen.resources import runtime_dir
 DATA = Path(__file__).resolve().parent / "data"
 LOCK = {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
 #: Low enough that every dynamics function of the Panda (645 ops and more) is split in parts.
-SMALL = CConfig(regressor=False, split_ops=400, part_ops=150)
+SMALL = CConfig(regressor=False, split_ops=300, part_ops=120)
 TOLERANCE = 1e-9
 
 
