@@ -59,19 +59,25 @@ def worst_against_aba(lib: Library, model, params=None, n: int = 30) -> float:
     return worst
 
 
+@pytest.mark.parametrize("route", ["articulated", "cholesky"])
 @pytest.mark.parametrize("name", ["panda", "ur5", "puma560"])
-def test_arms_agree_with_pinocchio_aba(name, tmp_path):
+def test_arms_agree_with_pinocchio_aba(name, route, tmp_path):
     robot = ROBOTS[name]
-    lib = dynamics_library(fmugen.derive(robot.fmugen_model()), tmp_path)
-    assert is_articulated(lib)
+    lib = dynamics_library(fmugen.derive(robot.fmugen_model()), tmp_path, route)
+    assert is_articulated(lib) == (route == "articulated")
     assert worst_against_aba(lib, robot.pin_model(), robot.params) <= TOLERANCE
+
+
+def test_auto_takes_the_recursion_where_the_model_has_it(tmp_path):
+    lib = dynamics_library(fmugen.derive(ROBOTS["ur5"].fmugen_model()), tmp_path)
+    assert is_articulated(lib)
 
 
 @pytest.mark.parametrize("name", ["branched", "quadruped"])
 def test_trees_agree_with_pinocchio_aba(name, tmp_path):
     path = DATA / f"{name}.urdf"
     model = fmugen.load_model(path, friction=False)
-    lib = dynamics_library(fmugen.derive(model), tmp_path)
+    lib = dynamics_library(fmugen.derive(model), tmp_path, "articulated")
     assert is_articulated(lib)
     reference = pin_model(path)
     assert reference.nv == lib.dof
@@ -125,11 +131,12 @@ def test_mimic_joints_fall_back_to_cholesky(tmp_path):
 def test_a_pivot_that_is_not_positive_is_reported(tmp_path):
     """A negative rotor inertia on the last joint makes its pivot, and M, indefinite."""
     dyn = fmugen.derive(fmugen.load_model(MODELS / "puma560.toml"))
-    lib = dynamics_library(dyn, tmp_path)
-    assert is_articulated(lib)
-    q = np.zeros(6)
-    lib.forward_dynamics(q, q, q)
-    with pytest.raises(FmugenError, match="not positive definite"):
-        lib.forward_dynamics(q, q, q, {"Jm6": -1.0})
-    with pytest.raises(FmugenError, match="not positive definite"):
-        lib.forward_dynamics(np.full(6, np.nan), q, q)
+    for route in ("articulated", "cholesky"):
+        lib = dynamics_library(dyn, tmp_path / route, route)
+        assert is_articulated(lib) == (route == "articulated")
+        q = np.zeros(6)
+        lib.forward_dynamics(q, q, q)
+        with pytest.raises(FmugenError, match="not positive definite"):
+            lib.forward_dynamics(q, q, q, {"Jm6": -1.0})
+        with pytest.raises(FmugenError, match="not positive definite"):
+            lib.forward_dynamics(np.full(6, np.nan), q, q)

@@ -75,8 +75,9 @@ def test_float_text_has_float_types_and_literals_only(name):
     body = re.sub(r"/\*.*?\*/", "", source, flags=re.S)  # comments may quote numbers
     unsuffixed = [m.group(0) for m in LITERAL.finditer(body) if not m.group(2)]
     assert not unsuffixed, f"float literals without the f suffix: {unsuffixed[:5]}"
-    # forward dynamics by the articulated-body algorithm; no double solver or double sin anywhere
-    assert "by the articulated-body algorithm" in source and "sinf(" in source and "M_PI" not in source
+    # forward dynamics by either route (unrolled, no solver routine); no double sin anywhere
+    assert "int {0}_forward_dynamics_prepared(".format(name) in source and "fmugen_cholesky_solve(" not in source
+    assert "sinf(" in source and "M_PI" not in source
     assert "fmugen_sin(" not in source and "fmugen_cholesky_solve(" not in source
 
 

@@ -21,6 +21,7 @@ from ..errors import DerivationError
 from .config import CConfig
 from .prepared import ARG, Prepared, parameter_slots
 from .printer import CPrinter
+from .solve import add_ops, factor_lines, substitute_lines
 
 
 def uses_articulated_body(dyn: Dynamics, config: CConfig) -> bool:
@@ -31,6 +32,10 @@ def uses_articulated_body(dyn: Dynamics, config: CConfig) -> bool:
         raise DerivationError(f"{dyn.name}: forward_dynamics='articulated' needs a kinematic tree whose "
                               "coordinates each drive one joint (no mimic joints, not a free Lagrangian) "
                               "and a pivot that is not zero by construction")
+    # "auto": the recursion wherever it is there. Fewer operations are not less time here: M, the
+    # right-hand side and the unrolled Cholesky solve cost 6 to 26 % fewer operations on the
+    # Panda and the UR5 but ran 4 to 24 % slower (the factorization is one chain of dependent
+    # square roots and divisions; bench/runtime, noted in bench/RESULTS.md) and less accurately.
     return has and config.forward_dynamics != "cholesky"
 
 
@@ -172,9 +177,9 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
     articulated = uses_articulated_body(dyn, config)
     if articulated:
         outputs += [("forward_dynamics", f"qdd[{k}]", out["qdd"][k]) for k in range(n)]
-    else:
-        outputs += [("forward_dynamics", f"A[{r * n + s}]", M[r, s]) for r, s in upper]
-        outputs += [("forward_dynamics", f"b[{k}]", rhs[k]) for k in range(n)]
+    else:  # M and the right-hand side as tape values, then the unrolled factor and solve
+        outputs += [("forward_dynamics", None, M[r, s]) for r, s in upper]
+        outputs += [("forward_dynamics", None, rhs[k]) for k in range(n)]
     outputs += [("energy", "*T", out["T"][0]), ("energy", "*U", out["U"][0])]
 
     fext_slots = {w: f"fext[{j}]" for j, w in enumerate(dyn.inputs)}
@@ -223,22 +228,19 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
         order = tape.closure([e for _, e in picked] + checked[0])
         body = entry_lines(tape, order, pr) + checked[1]
         for lhs, e in picked:
+            if lhs is None:
+                continue
             body.append(f"{lhs} = {pr.doprint(e)};")
             if lhs in mirror:
                 body.append(f"{mirror[lhs]} = {lhs};")
         ops = tape.operations([e for _, e in picked], prepared is not None)
         local, tail = (), ()
         if fn == "forward_dynamics" and not articulated:
-            local = (f"{config.real} A[{n * n}];", f"{config.real} b[{n}];", "int status;", "int i;")
-            tail = (
-                f"status = {config.cholesky}(A, b, {n});",
-                "if (status != FMUGEN_OK) {",
-                "    return status;",
-                "}",
-                f"for (i = 0; i < {n}; ++i) {{",
-                "    qdd[i] = b[i];",
-                "}",
-            )
+            lines, solve_ops = factor_lines(n, lambda i, j: pr.doprint(M[j, i]), config)
+            body += lines
+            lines, more = substitute_lines(n, lambda i: pr.doprint(rhs[i]), lambda i: f"qdd[{i}]", config)
+            body += lines
+            ops = {**add_ops(ops, solve_ops, more), "parameter_ops": ops["parameter_ops"]}
         args = parameter_argument(args, prepared)
         pointers = tuple(a for a in args if a not in ("p", ARG) or params)
         unused = tuple(a for a in args if a not in pointers)
