@@ -99,6 +99,26 @@ struct fmugen_callbacks {
     void (*release)(void *obj);
 };
 
+#if FMUGEN_DERIVATIVES
+/* The Jacobian blocks at one state, inputs and parameters (fmugen_jacobian.c): every
+ * directional or adjoint derivative there is a product with them. */
+typedef struct {
+    double dqdd_dq[FMUGEN_NQ * FMUGEN_NQ];
+    double dqdd_dqd[FMUGEN_NQ * FMUGEN_NQ];
+    double dqdd_du[FMUGEN_NQ * FMUGEN_NU];
+    double dT_dq[FMUGEN_NQ];
+    double dT_dqd[FMUGEN_NQ];
+    double dU_dq[FMUGEN_NQ];
+} fmugen_jacobian_blocks;
+
+typedef struct {
+    fmugen_jacobian_blocks blocks;
+    double x_u[NX + FMUGEN_NU];     /* the states and inputs they were computed at */
+    unsigned long parameters;       /* and the parameters' generation */
+    int valid;
+} fmugen_jacobian_cache;
+#endif
+
 /* ---- The instance ---- */
 typedef struct {
     fmugen_callbacks cb;
@@ -111,6 +131,7 @@ typedef struct {
     int log_mask;           /* bits 1 << FMUGEN_LOG_* that are logged */
     double r[FMUGEN_NREAL]; /* all Real variables, indexed by slot == value reference */
     fmugen_prepared prepared; /* the parameters r[FMUGEN_SLOT_P..] prepared for the model's functions */
+    unsigned long parameters_generation; /* counts the preparations (a change of the parameters) */
     int integrator;         /* one of the config's FMUGEN_INTEGRATOR_* values */
     double time;
     int stop_defined;
@@ -119,6 +140,7 @@ typedef struct {
     double work[FMUGEN_INTEGRATOR_WORK_SIZE(NX)];
 #if FMUGEN_DERIVATIVES
     double symplectic_work[FMUGEN_SYMPLECTIC_WORK_SIZE]; /* scratch of fmugen_symplectic */
+    fmugen_jacobian_cache jacobian; /* the last Jacobian blocks, reused while nothing changed */
 #endif
 } fmugen_instance;
 

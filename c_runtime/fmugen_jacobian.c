@@ -9,8 +9,12 @@
  * with a message. Nothing is allocated: the Jacobian blocks live on the stack.
  * An FMU built without exact derivatives (FMUGEN_DERIVATIVES 0: the generated
  * derivative functions are not there) has only the stand-in at the end,
- * which refuses every call with a message. Interface in fmugen_core.h. */
+ * which refuses every call with a message. The blocks are kept in the instance
+ * with the states, inputs and parameter generation they were computed at, so
+ * that an importer's n seeds at one state (a Jacobian by columns) compute
+ * them once. Interface in fmugen_core.h. */
 #include <math.h>
+#include <string.h>
 
 #include "fmugen_core.h"
 
@@ -18,14 +22,7 @@
 
 #if FMUGEN_DERIVATIVES
 
-typedef struct {
-    double dqdd_dq[NQ * NQ];
-    double dqdd_dqd[NQ * NQ];
-    double dqdd_du[NQ * FMUGEN_NU];
-    double dT_dq[NQ];
-    double dT_dqd[NQ];
-    double dU_dq[NQ];
-} jacobian_blocks;
+typedef fmugen_jacobian_blocks jacobian_blocks;
 
 /* vr in [first, first + count) */
 static int in_range(unsigned int vr, long first, long count)
@@ -82,13 +79,27 @@ static int references_ok(const fmugen_instance *inst, const char *func,
     return 1;
 }
 
-static fmugen_status compute_blocks(const fmugen_instance *inst, jacobian_blocks *b)
+/* The blocks at the instance's states, inputs and parameters: the cached ones if
+ * those are the same (bit for bit), else computed and kept. */
+static fmugen_status current_blocks(fmugen_instance *inst, const jacobian_blocks **out)
 {
+    fmugen_jacobian_cache *cache = &inst->jacobian;
+    jacobian_blocks *b = &cache->blocks;
     const fmugen_prepared *w = &inst->prepared;
     const double *q = &inst->r[FMUGEN_SLOT_Q];
     const double *qd = &inst->r[FMUGEN_SLOT_QD];
-    int rc = FMUGEN_FORWARD_DYNAMICS_DERIVATIVES(w, q, qd, &inst->r[FMUGEN_SLOT_INPUT],
-                                                 b->dqdd_dq, b->dqdd_dqd, b->dqdd_du);
+    const double *u = &inst->r[FMUGEN_SLOT_INPUT];
+    int rc;
+
+    *out = b;
+    if (cache->valid && cache->parameters == inst->parameters_generation &&
+        memcmp(cache->x_u, q, NQ * sizeof(double)) == 0 &&
+        memcmp(cache->x_u + NQ, qd, NQ * sizeof(double)) == 0 &&
+        memcmp(cache->x_u + NX, u, FMUGEN_NU * sizeof(double)) == 0) {
+        return FMUGEN_STATUS_OK;
+    }
+    cache->valid = 0;
+    rc = FMUGEN_FORWARD_DYNAMICS_DERIVATIVES(w, q, qd, u, b->dqdd_dq, b->dqdd_dqd, b->dqdd_du);
     if (rc != FMUGEN_OK) {
         fmugen_log_dynamics_failure(inst, rc, inst->time);
         return ERR;
@@ -99,6 +110,11 @@ static fmugen_status compute_blocks(const fmugen_instance *inst, jacobian_blocks
                          inst->time);
         return ERR;
     }
+    memcpy(cache->x_u, q, NQ * sizeof(double));
+    memcpy(cache->x_u + NQ, qd, NQ * sizeof(double));
+    memcpy(cache->x_u + NX, u, FMUGEN_NU * sizeof(double));
+    cache->parameters = inst->parameters_generation;
+    cache->valid = 1;
     return FMUGEN_STATUS_OK;
 }
 
@@ -148,7 +164,7 @@ fmugen_status fmugen_partial_derivatives(fmugen_instance *inst, const char *func
                                          const unsigned int known[], size_t nk,
                                          const double seed[], double sensitivity[])
 {
-    jacobian_blocks b;
+    const jacobian_blocks *b;
     fmugen_status status;
     size_t i, j;
     size_t nseed = adjoint ? nu : nk, nsens = adjoint ? nk : nu;
@@ -167,7 +183,7 @@ fmugen_status fmugen_partial_derivatives(fmugen_instance *inst, const char *func
             return ERR;
         }
     }
-    status = compute_blocks(inst, &b);
+    status = current_blocks(inst, &b);
     if (status != FMUGEN_STATUS_OK) {
         return status;
     }
@@ -176,7 +192,7 @@ fmugen_status fmugen_partial_derivatives(fmugen_instance *inst, const char *func
     }
     for (i = 0; i < nu; i++) {
         for (j = 0; j < nk; j++) {
-            double d = entry(&b, unknown[i], known[j]);
+            double d = entry(b, unknown[i], known[j]);
             if (adjoint) {
                 sensitivity[j] += seed[i] * d;
             } else {

@@ -123,6 +123,7 @@ void fmugen_prepare_parameters(fmugen_instance *inst)
 {
     /* cannot fail: both pointers are the instance's own */
     (void)FMUGEN_PREPARE(&inst->r[FMUGEN_SLOT_P], &inst->prepared);
+    inst->parameters_generation++; /* what was computed with the old parameters is stale */
 }
 
 int fmugen_integrator_known(long long value)

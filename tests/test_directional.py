@@ -220,3 +220,54 @@ def test_bad_references_are_refused_with_a_message(fmu, fmi_version):
             assert "nSensitivity" in inst.errors()[-1]
     finally:
         inst.free()
+
+
+def test_the_jacobian_follows_the_state_the_inputs_and_the_parameters(fmu, fmi_version):
+    """The runtime keeps the Jacobian blocks of the last state: after a step, a new input and a
+    new parameter value the derivatives are those of a fresh instance there, not the kept ones."""
+    path = fmu("double_pendulum", fmi_version)
+    md = read_model_description(str(path))
+    states, inputs, unknowns = _names(md)
+    knowns = states + inputs
+    inst = Instance(path)
+
+    def jacobian(values: dict[str, float]) -> np.ndarray:
+        vr = inst.vr
+        got = np.column_stack([inst.fmu.getDirectionalDerivative([vr[u] for u in unknowns], [vr[k] for k in knowns],
+                                                                 list(np.eye(len(knowns))[j]))
+                               for j in range(len(knowns))])
+        me = ModelExchange(path, values)
+        try:
+            assert np.allclose(got, _jacobian(me, unknowns, knowns), rtol=1e-12, atol=1e-12)
+        finally:
+            me.free()
+        return got
+
+    try:
+        inst.initialize(q_1=0.4, q_2=-0.3)
+        first = jacobian({"q[1]": 0.4, "q[2]": -0.3})
+        inst.do_step(0.0, 0.05)
+        x = dict(zip(states, inst.get(*states)))
+        stepped = jacobian(x)
+        assert not np.allclose(stepped, first)
+        inst.set_reals({inputs[0]: 2.5})
+        pushed = jacobian({**x, inputs[0]: 2.5})
+        inst.set(m2=3.0)
+        heavier = jacobian({**x, inputs[0]: 2.5, "m2": 3.0})
+        assert not np.allclose(heavier, pushed)
+    finally:
+        inst.free()
+    # model exchange: a new q alone (qd kept), then a new qd alone
+    me = ModelExchange(path, {"q[1]": 0.4, "q[2]": -0.3, "qd[1]": 0.2})
+    try:
+        _jacobian(me, unknowns, knowns)
+        for x in ([0.9, -0.3, 0.2, 0.0], [0.9, -0.3, -1.1, 0.5]):
+            me.set_x(np.array(x))
+            fresh = ModelExchange(path, dict(zip(states, x)))
+            try:
+                assert np.allclose(_jacobian(me, unknowns, knowns), _jacobian(fresh, unknowns, knowns),
+                                   rtol=1e-12, atol=1e-12)
+            finally:
+                fresh.free()
+    finally:
+        me.free()
