@@ -45,7 +45,7 @@ from __future__ import annotations
 import sympy as sp
 
 from ..errors import DerivationError
-from ..model import Frame, Model, acceleration_symbols
+from ..model import Body, Frame, Model, acceleration_symbols
 from .articulated import articulated_body, force_input_symbols, representable
 from .joints import joint_tree, snapped
 from .regroup import regroup
@@ -59,6 +59,11 @@ def _sum(t: Tape, a: Spatial, b: Spatial, sign: int = 1) -> Spatial:
 
 def _scale_inertia(b: Inertia, k: sp.Expr) -> Inertia:
     return Inertia(b.m * k, [x * k for x in b.h], tuple(x * k for x in b.I))
+
+
+def _body(b: Inertia) -> Body:
+    """A recorded inertia as a :class:`~fmugen.model.Body` (whose entries are its tape symbols)."""
+    return Body(b.m, sp.Matrix(b.h), b.matrix())
 
 
 def _zero() -> Spatial:
@@ -78,8 +83,11 @@ class _Tree:
         self.xd = [t(j.multiplier * qd[j.coordinate]) for j in self.joints]
         self.xdd = [t(j.multiplier * qdd[j.coordinate]) for j in self.joints]
         # the regrouped bodies (same dynamics, fewer parameters) or the links' own (the regressor's)
-        grouped = regroup(self.joints, self.gravity) if regrouped else None
-        self.bodies = [record_body(t, b) for b in (grouped.bodies if grouped else [j.body for j in self.joints])]
+        # (the links' bodies recorded first, from their parts where that is shorter, and each
+        # parent's sum recorded as it grows: short, shared parameter-only entries)
+        own = [record_body(t, j.body) for j in self.joints]
+        grouped = regroup(self.joints, self.gravity, [_body(b) for b in own], t) if regrouped else None
+        self.bodies = [record_body(t, b) for b in grouped.bodies] if grouped else own
         self.dropped = list(grouped.dropped) if grouped else list(ZERO3)  # first moment dropped at the base
         self.down = range(len(self.joints))  # parents before children
         self.up = range(len(self.joints) - 1, -1, -1)

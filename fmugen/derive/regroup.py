@@ -34,7 +34,7 @@ at the base, in the base frame: ``V.moved(fixed).first_moment`` of every root, p
 """
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import sympy as sp
@@ -87,7 +87,8 @@ def _root(joint: Joint, kept: Body, gravity: sp.Matrix) -> tuple[Body, sp.Matrix
     return Body(kept.mass, sp.zeros(3, 1), sp.zeros(3, 3)), joint.fixed.rotation * kept.first_moment
 
 
-def regroup(joints: Sequence[Joint], gravity: Sequence[sp.Expr]) -> Regrouped:
+def regroup(joints: Sequence[Joint], gravity: Sequence[sp.Expr], start: Sequence[Body] | None = None,
+            record: Callable[[sp.Expr], sp.Expr] | None = None) -> Regrouped:
     """The bodies of ``joints`` with their parameters regrouped (see the module docstring).
 
     Parameters
@@ -96,6 +97,11 @@ def regroup(joints: Sequence[Joint], gravity: Sequence[sp.Expr]) -> Regrouped:
         The tree in joint frames, parents before children; ``joint.body`` is read, not changed.
     gravity
         The gravity vector in the base frame (3 expressions).
+    start
+        The bodies to regroup, if not the joints' own (the same bodies as tape entries, say).
+    record
+        Applied to each entry of a parent's body after something is carried into it (a tape:
+        the sums stay short and shared, instead of expanding down the chain).
 
     Returns
     -------
@@ -103,14 +109,18 @@ def regroup(joints: Sequence[Joint], gravity: Sequence[sp.Expr]) -> Regrouped:
         A body per joint and the first moment dropped at the base.
     """
     gravity = sp.Matrix(list(gravity))
-    bodies = [j.body for j in joints]
+    bodies = list(start) if start is not None else [j.body for j in joints]
     dropped = sp.zeros(3, 1)
     for i in range(len(joints) - 1, -1, -1):  # children before parents
         joint = joints[i]
         kept, V = _split(joint, bodies[i])
         carried = V.moved(joint.fixed)
         if joint.parent >= 0:
-            bodies[joint.parent] = bodies[joint.parent] + carried
+            merged = bodies[joint.parent] + carried
+            if record is not None:
+                merged = Body(record(merged.mass), merged.first_moment.applyfunc(record),
+                              merged.inertia.applyfunc(record))
+            bodies[joint.parent] = merged
         else:
             kept, moment = _root(joint, kept, gravity)
             dropped += carried.first_moment + moment

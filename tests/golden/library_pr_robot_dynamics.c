@@ -30,18 +30,18 @@ int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w)
     w->p[3] = p[3];
     w->p[4] = p[4];
     w->p[5] = p[5];
-    const double x2 = p[0] + p[1];
-    const double x3 = -p[3]*p[1];
-    const double x5 = p[4] + p[1]*(p[3]*p[3]);
-    const double x59 = (1.0/x5);
-    const double x61 = -x3*x59;
-    const double x62 = x3*x61;
-    w->x2 = x2;
-    w->x3 = x3;
+    const double x5 = -p[3]*p[1];
+    const double x8 = p[4] + p[1]*(p[3]*p[3]);
+    const double x9 = p[0] + p[1];
+    const double x66 = (1.0/x8);
+    const double x68 = -x5*x66;
+    const double x69 = x5*x68;
     w->x5 = x5;
-    w->x59 = x59;
-    w->x61 = x61;
-    w->x62 = x62;
+    w->x8 = x8;
+    w->x9 = x9;
+    w->x66 = x66;
+    w->x68 = x68;
+    w->x69 = x69;
     return FMUGEN_OK;
 }
 
@@ -52,11 +52,11 @@ int pr_robot_mass_matrix_prepared(const pr_robot_prepared *w, const pr_robot_rea
         return FMUGEN_ERR_NULL;
     }
     const double x1 = fmugen_sin(q[1]);
-    const double x6 = -x1*w->x3;
-    M[0] = w->x2;
-    M[1] = -x6;
+    const double x13 = -x1*w->x5;
+    M[0] = w->x9;
+    M[1] = -x13;
     M[2] = M[1];
-    M[3] = w->x5;
+    M[3] = w->x8;
     return FMUGEN_OK;
 }
 
@@ -67,12 +67,12 @@ int pr_robot_coriolis_matrix_prepared(const pr_robot_prepared *w, const pr_robot
         return FMUGEN_ERR_NULL;
     }
     const double x0 = fmugen_cos(q[1]);
-    const double x15 = -qd[1]*w->x3;
-    const double x29 = 2*x15;
-    const double x31 = x0*x29;
-    const double x32 = -1.0/2.0*x31;
+    const double x22 = -qd[1]*w->x5;
+    const double x36 = 2*x22;
+    const double x38 = x0*x36;
+    const double x39 = -1.0/2.0*x38;
     S[0] = 0;
-    S[1] = x32;
+    S[1] = x39;
     S[2] = 0;
     S[3] = 0;
     return FMUGEN_OK;
@@ -85,16 +85,16 @@ int pr_robot_coriolis_prepared(const pr_robot_prepared *w, const pr_robot_real *
         return FMUGEN_ERR_NULL;
     }
     const double x0 = fmugen_cos(q[1]);
-    const double x15 = -qd[1]*w->x3;
-    const double x22 = -qd[0]*x0;
-    const double x46 = -x15*x22;
-    const double x47 = qd[1]*x15;
-    const double x52 = qd[1]*x22;
-    const double x54 = -w->x3*x52;
-    const double x55 = x46 + x54;
-    const double x57 = x0*x47;
-    c[0] = -x57;
-    c[1] = x55;
+    const double x22 = -qd[1]*w->x5;
+    const double x29 = -qd[0]*x0;
+    const double x53 = -x22*x29;
+    const double x54 = qd[1]*x22;
+    const double x59 = qd[1]*x29;
+    const double x61 = -w->x5*x59;
+    const double x62 = x53 + x61;
+    const double x64 = x0*x54;
+    c[0] = -x64;
+    c[1] = x62;
     return FMUGEN_OK;
 }
 
@@ -128,20 +128,20 @@ int pr_robot_inverse_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x15 = -qd[1]*w->x3;
-    const double x22 = -qd[0]*x0;
-    const double x39 = qdd[0]*w->x2;
-    const double x40 = -qdd[0]*x1;
-    const double x42 = qd[1]*x22 + x40;
-    const double x44 = qdd[1]*w->x5 - w->x3*x42;
-    const double x45 = -qdd[1]*w->x3;
-    const double x46 = -x15*x22;
-    const double x47 = qd[1]*x15;
-    const double x48 = x44 + x46;
-    const double x50 = x0*x47 + x1*x45;
-    const double x51 = -x50 + x39;
-    tau[0] = x51;
-    tau[1] = x48;
+    const double x22 = -qd[1]*w->x5;
+    const double x29 = -qd[0]*x0;
+    const double x46 = qdd[0]*w->x9;
+    const double x47 = -qdd[0]*x1;
+    const double x49 = qd[1]*x29 + x47;
+    const double x51 = qdd[1]*w->x8 - x49*w->x5;
+    const double x52 = -qdd[1]*w->x5;
+    const double x53 = -x22*x29;
+    const double x54 = qd[1]*x22;
+    const double x55 = x51 + x53;
+    const double x57 = x0*x54 + x1*x52;
+    const double x58 = -x57 + x46;
+    tau[0] = x58;
+    tau[1] = x55;
     return FMUGEN_OK;
 }
 
@@ -153,29 +153,29 @@ int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x8 = (x1*x1);
-    const double x15 = -qd[1]*w->x3;
-    const double x22 = -qd[0]*x0;
-    const double x46 = -x15*x22;
-    const double x47 = qd[1]*x15;
-    const double x52 = qd[1]*x22;
-    const double x60 = u[1] - x46;
-    const double x63 = x52*w->x62;
-    const double x65 = x60*w->x61 + x63;
-    const double x66 = w->x62*x8;
-    const double x70 = x0*x47 + x1*x65;
-    const double x72 = w->x2 + x66;
-    const double x73 = (1.0/x72);
-    const double x74 = u[0] + x70;
-    const double x76 = x73*x74;
-    const double x77 = -x1*x76;
-    const double x79 = x52 + x77;
-    const double x81 = (w->x3*x79 + x60)*w->x59;
-    if (!(x72 > 0.0) || !isfinite(x72) || !(w->x5 > 0.0) || !isfinite(w->x5)) {
+    const double x15 = (x1*x1);
+    const double x22 = -qd[1]*w->x5;
+    const double x29 = -qd[0]*x0;
+    const double x53 = -x22*x29;
+    const double x54 = qd[1]*x22;
+    const double x59 = qd[1]*x29;
+    const double x67 = u[1] - x53;
+    const double x70 = x59*w->x69;
+    const double x72 = x67*w->x68 + x70;
+    const double x73 = x15*w->x69;
+    const double x77 = x0*x54 + x1*x72;
+    const double x79 = x73 + w->x9;
+    const double x80 = (1.0/x79);
+    const double x81 = u[0] + x77;
+    const double x83 = x80*x81;
+    const double x84 = -x1*x83;
+    const double x86 = x59 + x84;
+    const double x88 = (w->x5*x86 + x67)*w->x66;
+    if (!(x79 > 0.0) || !isfinite(x79) || !(w->x8 > 0.0) || !isfinite(w->x8)) {
         return FMUGEN_ERR_NOT_PD;
     }
-    qdd[0] = x76;
-    qdd[1] = x81;
+    qdd[0] = x83;
+    qdd[1] = x88;
     return FMUGEN_OK;
 }
 
@@ -186,12 +186,12 @@ int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q,
         return FMUGEN_ERR_NULL;
     }
     const double x1 = fmugen_sin(q[1]);
-    const double x15 = -qd[1]*w->x3;
-    const double x21 = -qd[0]*x1;
-    const double x23 = qd[0]*w->x2;
-    const double x24 = qd[1]*w->x5 - x21*w->x3;
-    const double x58 = (1.0/2.0)*qd[0]*x23 + (1.0/2.0)*qd[1]*x24 + (1.0/2.0)*x15*x21;
-    *T = x58;
+    const double x22 = -qd[1]*w->x5;
+    const double x28 = -qd[0]*x1;
+    const double x30 = qd[0]*w->x9;
+    const double x31 = qd[1]*w->x8 - x28*w->x5;
+    const double x65 = (1.0/2.0)*qd[0]*x30 + (1.0/2.0)*qd[1]*x31 + (1.0/2.0)*x22*x28;
+    *T = x65;
     *U = 0;
     return FMUGEN_OK;
 }
@@ -204,24 +204,24 @@ int pr_robot_inverse_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x15 = -qd[1]*w->x3;
-    const double x21 = -qd[0]*x1;
-    const double x29 = 2*x15;
-    const double x31 = x0*x29;
-    const double x41 = -qdd[0]*x0;
-    const double x43 = -qd[1]*x21 + x41;
-    const double x45 = -qdd[1]*w->x3;
-    const double x47 = qd[1]*x15;
-    const double x49 = x0*x45 - x1*x47;
-    const double x82 = -w->x3*x43;
-    const double x83 = x15*x21;
-    const double x84 = x82 + x83;
+    const double x22 = -qd[1]*w->x5;
+    const double x28 = -qd[0]*x1;
+    const double x36 = 2*x22;
+    const double x38 = x0*x36;
+    const double x48 = -qdd[0]*x0;
+    const double x50 = -qd[1]*x28 + x48;
+    const double x52 = -qdd[1]*w->x5;
+    const double x54 = qd[1]*x22;
+    const double x56 = x0*x52 - x1*x54;
+    const double x89 = -w->x5*x50;
+    const double x90 = x22*x28;
+    const double x91 = x89 + x90;
     dtau_dq[0] = 0;
-    dtau_dq[1] = -x49;
+    dtau_dq[1] = -x56;
     dtau_dq[2] = 0;
-    dtau_dq[3] = x84;
+    dtau_dq[3] = x91;
     dtau_dqd[0] = 0;
-    dtau_dqd[1] = -x31;
+    dtau_dqd[1] = -x38;
     dtau_dqd[2] = 0;
     dtau_dqd[3] = 0;
     return FMUGEN_OK;
@@ -236,28 +236,28 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x6 = -x1*w->x3;
-    const double x15 = -qd[1]*w->x3;
-    const double x22 = -qd[0]*x0;
-    const double x46 = -x15*x22;
-    const double x47 = qd[1]*x15;
-    const double x52 = qd[1]*x22;
-    const double x54 = -w->x3*x52;
-    const double x55 = x46 + x54;
-    const double x57 = x0*x47;
-    const double d0 = (w->x2);
+    const double x13 = -x1*w->x5;
+    const double x22 = -qd[1]*w->x5;
+    const double x29 = -qd[0]*x0;
+    const double x53 = -x22*x29;
+    const double x54 = qd[1]*x22;
+    const double x59 = qd[1]*x29;
+    const double x61 = -w->x5*x59;
+    const double x62 = x53 + x61;
+    const double x64 = x0*x54;
+    const double d0 = (w->x9);
     const double L0_0 = sqrt(d0);
     const double r0 = 1.0/L0_0;
-    const double L1_0 = ((-x6))*r0;
-    const double d1 = (w->x5) - L1_0*L1_0;
+    const double L1_0 = ((-x13))*r0;
+    const double d1 = (w->x8) - L1_0*L1_0;
     const double L1_1 = sqrt(d1);
     const double r1 = 1.0/L1_1;
     if (!(d0 > 0 && d1 > 0) || !isfinite(d0 + d1)) {
         return FMUGEN_ERR_NOT_PD;
     }
     {
-        const double z0 = ((u[0] + x57))*r0;
-        const double z1 = ((u[1] - x55) - L1_0*z0)*r1;
+        const double z0 = ((u[0] + x64))*r0;
+        const double z1 = ((u[1] - x62) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         qdd[1] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -265,23 +265,23 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     }
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
-    const double x21 = -qd[0]*x1;
-    const double x29 = 2*x15;
-    const double x31 = x0*x29;
-    const double x41 = -qdd[0]*x0;
-    const double x43 = -qd[1]*x21 + x41;
-    const double x45 = -qdd[1]*w->x3;
-    const double x49 = x0*x45 - x1*x47;
-    const double x82 = -w->x3*x43;
-    const double x83 = x15*x21;
-    const double x84 = x82 + x83;
+    const double x28 = -qd[0]*x1;
+    const double x36 = 2*x22;
+    const double x38 = x0*x36;
+    const double x48 = -qdd[0]*x0;
+    const double x50 = -qd[1]*x28 + x48;
+    const double x52 = -qdd[1]*w->x5;
+    const double x56 = x0*x52 - x1*x54;
+    const double x89 = -w->x5*x50;
+    const double x90 = x22*x28;
+    const double x91 = x89 + x90;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
-        const double z0 = ((x49))*r0;
-        const double z1 = ((-x84) - L1_0*z0)*r1;
+        const double z0 = ((x56))*r0;
+        const double z1 = ((-x91) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -292,7 +292,7 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
         dqdd_dqd[0] = 0.0;
     }
     {
-        const double z0 = ((x31))*r0;
+        const double z0 = ((x38))*r0;
         const double z1 = (-(L1_0*z0))*r1;
         const double w1 = (z1)*r1;
         dqdd_dqd[3] = w1;
@@ -325,20 +325,20 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
     }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x6 = -x1*w->x3;
-    const double x15 = -qd[1]*w->x3;
-    const double x21 = -qd[0]*x1;
-    const double x22 = -qd[0]*x0;
-    const double x23 = qd[0]*w->x2;
-    const double x24 = qd[1]*w->x5 - x21*w->x3;
-    const double x27 = x22*w->x3;
-    const double x85 = (1.0/2.0)*x15*x22 - 1.0/2.0*qd[1]*x27;
-    const double x86 = (1.0/2.0)*x23 + (1.0/2.0)*qd[0]*w->x2 - 1.0/2.0*qd[1]*x6 - 1.0/2.0*x1*x15;
-    const double x87 = (1.0/2.0)*x24 + (1.0/2.0)*qd[1]*w->x5 - 1.0/2.0*x21*w->x3;
+    const double x13 = -x1*w->x5;
+    const double x22 = -qd[1]*w->x5;
+    const double x28 = -qd[0]*x1;
+    const double x29 = -qd[0]*x0;
+    const double x30 = qd[0]*w->x9;
+    const double x31 = qd[1]*w->x8 - x28*w->x5;
+    const double x34 = x29*w->x5;
+    const double x92 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x34;
+    const double x93 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
+    const double x94 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
     dT_dq[0] = 0;
-    dT_dq[1] = x85;
-    dT_dqd[0] = x86;
-    dT_dqd[1] = x87;
+    dT_dq[1] = x92;
+    dT_dqd[0] = x93;
+    dT_dqd[1] = x94;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;

@@ -56,12 +56,12 @@ void pr_robot_default_parameters(pr_robot_real *p);
  */
 typedef struct {
     pr_robot_real p[6];
-    pr_robot_real x2;
-    pr_robot_real x3;
     pr_robot_real x5;
-    pr_robot_real x59;
-    pr_robot_real x61;
-    pr_robot_real x62;
+    pr_robot_real x8;
+    pr_robot_real x9;
+    pr_robot_real x66;
+    pr_robot_real x68;
+    pr_robot_real x69;
 } pr_robot_prepared;
 
 /* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (2 adds, 6 muls, 0 function calls) */
