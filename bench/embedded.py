@@ -37,10 +37,14 @@ import models  # noqa: E402
 import results  # noqa: E402
 
 #: (column label, C function, main.c's count label)
-FUNCTIONS = (("M", "mass_matrix", "M"), ("S", "coriolis_matrix", None), ("c", "coriolis", None),
-             ("g", "gravity", "g"), ("f", "friction", None), ("ID", "inverse_dynamics", "ID"),
-             ("FD", "forward_dynamics", "FD"), ("T, U", "energy", None), ("pose", "frame_pose", "pose"),
-             ("J", "frame_jacobian", "jacobian"))
+#: (row, the C function after the model prefix, main.c's count). main.c prepares the parameters
+#: once and calls the *_prepared functions, as a controller would.
+FUNCTIONS = (("prepare", "prepare", "prepare"),
+             *((label, f"{fn}_prepared", count) for label, fn, count in (
+                 ("M", "mass_matrix", "M"), ("S", "coriolis_matrix", None), ("c", "coriolis", None),
+                 ("g", "gravity", "g"), ("f", "friction", None), ("ID", "inverse_dynamics", "ID"),
+                 ("FD", "forward_dynamics", "FD"), ("T, U", "energy", None), ("pose", "frame_pose", "pose"),
+                 ("J", "frame_jacobian", "jacobian"))))
 #: The issue's goal for the Panda's forward dynamics in float on the M4.
 GOAL_TEXT, GOAL_STACK = 16 * 1024, 1024
 
@@ -155,10 +159,10 @@ def main(argv: list[str] | None = None) -> int:
             parts.append(section(name, data))
             if name == "panda":
                 c = data[False, "m4"]
-                text, stack = c["built"].text["forward_dynamics"], c["run"].stack["FD"]
+                text, stack = c["built"].text["forward_dynamics_prepared"], c["run"].stack["FD"]
                 ok = text <= GOAL_TEXT and stack <= GOAL_STACK
                 goal = (f"Goal (issue 11): Panda forward dynamics in float on the M4 within 16 KB of flash and "
-                        f"1 KB of stack: {text:,} B of text (-O2; {c['small'].text['forward_dynamics']:,} B at -Os) "
+                        f"1 KB of stack: {text:,} B of text (-O2; {c['small'].text['forward_dynamics_prepared']:,} B at -Os) "
                         f"and {stack:,} B of stack (libm included) with symbolic parameters, {'met' if ok else 'not met'}; "
                         f"plus {sum(c['library'].values()):,} B of newlib (sinf, cosf, tanhf, sqrtf and their "
                         "argument reduction) shared by all functions.")

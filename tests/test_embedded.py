@@ -111,6 +111,9 @@ def test_instruction_counts_and_sizes_are_reported(robot, target, runs):
         assert 100 < run.instructions[fn] < 1e5, run.instructions
     assert run.instructions["g"] < run.instructions["M"] < run.instructions["FD"]
     for fn, label in (("mass_matrix", "M"), ("gravity", "g"), ("inverse_dynamics", "ID"),
-                      ("forward_dynamics", "FD")):
+                      ("forward_dynamics", "FD"), ("prepare", "prepare")):
+        fn = fn if fn == "prepare" else f"{fn}_prepared"  # what main.c calls (p prepared once)
         assert 0 < built.text[fn] < 64 * 1024 and 0 <= built.stack[fn] < 4096
-        assert built.stack[fn] <= run.stack[label] < 8192  # the call's own frame, and libm's below it
+        assert run.stack[label] < 8192
+        if label != "prepare":  # (its frame has slots it never writes, which painting cannot see)
+            assert built.stack[fn] <= run.stack[label]  # the call's own frame, and libm's below it

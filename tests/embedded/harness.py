@@ -136,13 +136,17 @@ def harness_header(dyn: fmugen.Dynamics, states: States, precision: str, repeat:
         f"#define REPEAT {repeat}",
         f"#define NFRAMES {name.upper()}_NFRAMES" if frames else "#define NFRAMES 0",
         f"#define DEFAULT_PARAMETERS {name}_default_parameters",
-        f"#define MASS_MATRIX {name}_mass_matrix",
-        f"#define GRAVITY {name}_gravity",
-        f"#define INVERSE_DYNAMICS(p, q, qd, qdd, fext, tau) {name}_inverse_dynamics(p, q, qd, qdd{fext}, tau)",
-        f"#define FORWARD_DYNAMICS {name}_forward_dynamics",
+        "/* the parameters are prepared once; the calls are the *_prepared functions */",
+        f"#define PREPARED {name}_prepared",
+        f"#define PREPARE {name}_prepare",
+        f"#define MASS_MATRIX {name}_mass_matrix_prepared",
+        f"#define GRAVITY {name}_gravity_prepared",
+        f"#define INVERSE_DYNAMICS(w, q, qd, qdd, fext, tau) {name}_inverse_dynamics_prepared(w, q, qd, qdd{fext}, tau)",
+        f"#define FORWARD_DYNAMICS {name}_forward_dynamics_prepared",
     ]
     if frames:
-        lines += [f"#define FRAME_POSE {name}_frame_pose", f"#define FRAME_JACOBIAN {name}_frame_jacobian"]
+        lines += [f"#define FRAME_POSE {name}_frame_pose_prepared",
+                  f"#define FRAME_JACOBIAN {name}_frame_jacobian_prepared"]
     u = np.hstack([states.u, states.fext])
     for label, rows in (("Q", states.q), ("QD", states.qd), ("QDD", states.qdd), ("U", u), ("FEXT", states.fext)):
         lines.append(_array(label, rows, precision))

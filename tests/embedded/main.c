@@ -1,7 +1,8 @@
 /* main.c - evaluates a model's generated dynamics on the target and reports through semihosting.
  *
  * harness_model.h (written by harness.py) includes the model's header and defines the model's
- * function names, the states (exact float values, as hex literals) and REPEAT. For each state
+ * function names, the states (exact float values, as hex literals) and REPEAT. It prepares the
+ * parameters once and calls the *_prepared functions, as a controller would. For each state
  * k this prints one line per result, "<name> <k> <status> <hex of the result's bytes>", then
  * per function "count stack <name> <bytes of stack the call used, libm included>" and
  * "count <name> <timer ticks of REPEAT calls>", with the ticks of an empty loop
@@ -22,6 +23,7 @@
 #define EXPAND_STRING(x) STRING(x)
 
 static real p[NP + 1];
+static PREPARED w; /* p prepared once (PREPARE), read by every call */
 static real out[6 * NQ > NQ * NQ ? 6 * NQ : NQ * NQ];
 #if NFRAMES > 0
 static real rotation[9];
@@ -146,17 +148,18 @@ int main(void)
     uint32_t start;
 
     DEFAULT_PARAMETERS(p);
+    (void)PREPARE(p, &w); /* cannot fail: p and w are this file's */
     for (k = 0; k < NCASES; ++k) {
-        report("M", k, MASS_MATRIX(p, Q[k], out), out, NQ * NQ * sizeof(real));
-        report("g", k, GRAVITY(p, Q[k], out), out, NQ * sizeof(real));
-        report("ID", k, INVERSE_DYNAMICS(p, Q[k], QD[k], QDD[k], FEXT[k], out), out, NQ * sizeof(real));
-        report("FD", k, FORWARD_DYNAMICS(p, Q[k], QD[k], U[k], out), out, NQ * sizeof(real));
+        report("M", k, MASS_MATRIX(&w, Q[k], out), out, NQ * NQ * sizeof(real));
+        report("g", k, GRAVITY(&w, Q[k], out), out, NQ * sizeof(real));
+        report("ID", k, INVERSE_DYNAMICS(&w, Q[k], QD[k], QDD[k], FEXT[k], out), out, NQ * sizeof(real));
+        report("FD", k, FORWARD_DYNAMICS(&w, Q[k], QD[k], U[k], out), out, NQ * sizeof(real));
 #if NFRAMES > 0
         for (f = 0; f < NFRAMES; ++f) {
-            int status = FRAME_POSE(p, Q[k], f, rotation, out);
+            int status = FRAME_POSE(&w, Q[k], f, rotation, out);
             report("R", k * NFRAMES + f, status, rotation, sizeof rotation);
             report("x", k * NFRAMES + f, status, out, 3 * sizeof(real));
-            report("J", k * NFRAMES + f, FRAME_JACOBIAN(p, Q[k], f, out), out, 6 * NQ * sizeof(real));
+            report("J", k * NFRAMES + f, FRAME_JACOBIAN(&w, Q[k], f, out), out, 6 * NQ * sizeof(real));
         }
 #endif
     }
@@ -170,22 +173,24 @@ int main(void)
     start = now();
     twice_the_nops();
     report_count("nop2", start - now());
-    MEASURE_STACK("M", MASS_MATRIX(p, Q[0], out));
-    MEASURE_STACK("g", GRAVITY(p, Q[0], out));
-    MEASURE_STACK("ID", INVERSE_DYNAMICS(p, Q[0], QD[0], QDD[0], FEXT[0], out));
-    MEASURE_STACK("FD", FORWARD_DYNAMICS(p, Q[0], QD[0], U[0], out));
+    MEASURE_STACK("prepare", PREPARE(p, &w));
+    MEASURE_STACK("M", MASS_MATRIX(&w, Q[0], out));
+    MEASURE_STACK("g", GRAVITY(&w, Q[0], out));
+    MEASURE_STACK("ID", INVERSE_DYNAMICS(&w, Q[0], QD[0], QDD[0], FEXT[0], out));
+    MEASURE_STACK("FD", FORWARD_DYNAMICS(&w, Q[0], QD[0], U[0], out));
 #if NFRAMES > 0
-    MEASURE_STACK("pose", FRAME_POSE(p, Q[0], NFRAMES - 1, rotation, out));
-    MEASURE_STACK("jacobian", FRAME_JACOBIAN(p, Q[0], NFRAMES - 1, out));
+    MEASURE_STACK("pose", FRAME_POSE(&w, Q[0], NFRAMES - 1, rotation, out));
+    MEASURE_STACK("jacobian", FRAME_JACOBIAN(&w, Q[0], NFRAMES - 1, out));
 #endif
     COUNT("empty", __asm__ volatile(""));
-    COUNT("M", MASS_MATRIX(p, Q[0], out));
-    COUNT("g", GRAVITY(p, Q[0], out));
-    COUNT("ID", INVERSE_DYNAMICS(p, Q[0], QD[0], QDD[0], FEXT[0], out));
-    COUNT("FD", FORWARD_DYNAMICS(p, Q[0], QD[0], U[0], out));
+    COUNT("prepare", PREPARE(p, &w));
+    COUNT("M", MASS_MATRIX(&w, Q[0], out));
+    COUNT("g", GRAVITY(&w, Q[0], out));
+    COUNT("ID", INVERSE_DYNAMICS(&w, Q[0], QD[0], QDD[0], FEXT[0], out));
+    COUNT("FD", FORWARD_DYNAMICS(&w, Q[0], QD[0], U[0], out));
 #if NFRAMES > 0
-    COUNT("pose", FRAME_POSE(p, Q[0], NFRAMES - 1, rotation, out));
-    COUNT("jacobian", FRAME_JACOBIAN(p, Q[0], NFRAMES - 1, out));
+    COUNT("pose", FRAME_POSE(&w, Q[0], NFRAMES - 1, rotation, out));
+    COUNT("jacobian", FRAME_JACOBIAN(&w, Q[0], NFRAMES - 1, out));
 #endif
     return 0;
 }
