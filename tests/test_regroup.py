@@ -54,9 +54,10 @@ NAMES = ["tree", "tree_no_mimic", "puma560", "pr_robot", "pr_robot_tilted"]
 def evaluate(program, env: dict, names) -> dict[str, np.ndarray]:
     """The program's outputs ``names`` at ``env`` (numbers for its inputs and parameters)."""
     env = dict(env)
+    outputs = {k: program.outputs[k] for k in names if k in program.outputs}  # (S, tau: recorded when read)
     for sym, e in program.tape.entries:
         env[sym] = sp.Float(complex(e.xreplace(env)).real)
-    return {k: np.array(program.outputs[k].xreplace(env), dtype=float) for k in names if k in program.outputs}
+    return {k: np.array(v.xreplace(env), dtype=float) for k, v in outputs.items()}
 
 
 def tip_first_pivots(M: np.ndarray, order: list[int]) -> np.ndarray:

@@ -160,24 +160,31 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
     out = prog.outputs
     Q = friction_force(dyn)
     Qe = out["Q_ext"] if nf else sp.zeros(n, 1)
-    tau = inverse_dynamics_vector(dyn)
-    rhs = forward_dynamics_rhs(dyn)
     upper = [(r, s) for r in range(n) for s in range(r, n)]
-    M, S, c, g = out["M"], out["S"], out["c"], out["g"]
+    M, g = out["M"], out["g"]
+
+    def wanted(fn: str) -> bool:  # (S and Newton-Euler are recorded only when read: out is deferred)
+        return not config.functions or fn in config.functions
+
+    articulated = uses_articulated_body(dyn, config)
+    rhs = forward_dynamics_rhs(dyn) if wanted("forward_dynamics") and not articulated else None
     # (function, output C lvalue, expression); symmetric M entries are computed once
     outputs: list[tuple[str, str, sp.Expr]] = []
     outputs += [("mass_matrix", f"M[{r * n + s}]", M[r, s]) for r, s in upper]
-    outputs += [("coriolis_matrix", f"S[{k * n + j}]", S[k, j]) for k in range(n) for j in range(n)]
-    outputs += [("coriolis", f"c[{k}]", c[k]) for k in range(n)]
+    if wanted("coriolis_matrix"):
+        outputs += [("coriolis_matrix", f"S[{k * n + j}]", out["S"][k, j]) for k in range(n) for j in range(n)]
+    if wanted("coriolis"):
+        outputs += [("coriolis", f"c[{k}]", out["c"][k]) for k in range(n)]
     outputs += [("gravity", f"g[{k}]", g[k]) for k in range(n)]
     outputs += [("friction", f"f[{k}]", -Q[k]) for k in range(n)]
-    outputs += [("inverse_dynamics", f"tau[{k}]", tau[k]) for k in range(n)]
+    if wanted("inverse_dynamics"):
+        tau = inverse_dynamics_vector(dyn)
+        outputs += [("inverse_dynamics", f"tau[{k}]", tau[k]) for k in range(n)]
     if nf:
         outputs += [("external_forces", f"Qe[{k}]", Qe[k]) for k in range(n)]
-    articulated = uses_articulated_body(dyn, config)
     if articulated:
         outputs += [("forward_dynamics", f"qdd[{k}]", out["qdd"][k]) for k in range(n)]
-    else:  # M and the right-hand side as tape values, then the unrolled factor and solve
+    elif rhs is not None:  # M and the right-hand side as tape values, then the unrolled factor and solve
         outputs += [("forward_dynamics", None, M[r, s]) for r, s in upper]
         outputs += [("forward_dynamics", None, rhs[k]) for k in range(n)]
     outputs += [("energy", "*T", out["T"][0]), ("energy", "*U", out["U"][0])]

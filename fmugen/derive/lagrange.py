@@ -265,7 +265,8 @@ def derive(model: Model, fixed_parameters: bool = False) -> Dynamics:
         Q = _friction(model, qd, values)
         program = tree_program(model, q, qd, values, _friction(model, qd, values, guarded=True))
     allowed = set(q) | set(qd) | set(program.qdd) | ({p.symbol for p in model.parameters} if not values else set())
-    checks = [("M", "M"), ("g", "g"), ("T", "T"), ("U", "U"), ("tau", "inverse dynamics"), ("Q_ext", "J^T F")]
+    # (inverse dynamics is made of what M, g, T and U are made of; it is recorded when first read)
+    checks = [("M", "M"), ("g", "g"), ("T", "T"), ("U", "U"), ("Q_ext", "J^T F")]
     for name, label in checks:
         extra = sorted(str(s) for s in program.free_symbols(name) - allowed - set(program.inputs))
         if extra:

@@ -50,7 +50,7 @@ from .articulated import articulated_body, force_input_symbols, representable
 from .joints import joint_tree, snapped
 from .regroup import regroup
 from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot
-from .tape import KinematicFrame, Program, Tape
+from .tape import DeferredOutputs, KinematicFrame, Program, Tape
 
 
 def _sum(t: Tape, a: Spatial, b: Spatial, sign: int = 1) -> Spatial:
@@ -131,9 +131,23 @@ class _Tree:
             if p >= 0:
                 carried[p] = _sum(t, carried[p], self.maps[i].force_up(self.hc[i]))
 
-    def mass_and_coriolis(self) -> tuple[dict, dict]:
-        """``M`` and ``S`` per joint pair along each path to the root (see the module docstring)."""
-        t, Mx, Sx = self.t, {}, {}
+    def mass_matrix(self) -> dict:
+        """``M`` per joint pair along each path to the root (see the module docstring)."""
+        t, Mx = self.t, {}
+        for i in self.down:
+            F, k = self.Ic[i].times(t, self.maps[i].axis), i
+            while True:
+                Mx[i, k] = t(sdot(self.maps[k].axis, F))
+                parent = self.joints[k].parent
+                if parent < 0:
+                    break
+                F, k = self.maps[k].force_up(F), parent
+        return Mx
+
+    def coriolis_matrix(self) -> dict:
+        """``S`` per joint pair along each path to the root (see the module docstring; the
+        ``F`` carried up are :meth:`mass_matrix`'s, found again on the tape)."""
+        t, Sx = self.t, {}
         for i in self.down:
             s = self.maps[i].axis
             F = self.Ic[i].times(t, s)
@@ -144,7 +158,6 @@ class _Tree:
             k = i
             while True:
                 sk = self.maps[k].axis
-                Mx[i, k] = t(sdot(sk, F))
                 if k == i:  # s.K = F.Sdot and s.D = s.Fdot - F.Sdot, so S_jj = 1/2 s.Fdot = 1/2 dM_jj/dt
                     Sx[i, i] = t(sdot(sk, Fdot) / 2)
                 else:
@@ -155,7 +168,7 @@ class _Tree:
                     break
                 F, P, Q = (self.maps[k].force_up(x) for x in (F, P, Q))
                 k = parent
-        return Mx, Sx
+        return Sx
 
     def gravity_and_potential(self) -> tuple[list, sp.Expr]:
         """``g`` per joint from the composite first moments (in the frame before the motion), and U."""
@@ -298,45 +311,55 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
     t, joints = tree.t, tree.joints
     tree.composites()
     tree.velocities()
-    Mx, Sx = tree.mass_and_coriolis()
+    Mx = tree.mass_matrix()
     g_x, U = tree.gravity_and_potential()
-    per_joint = {"g": g_x, "tau": tree.newton_euler(True, True), "cg": tree.newton_euler(False, True),
-                 "c": tree.newton_euler(False, False)}
     tree.poses()  # recorded after the dynamics, whose entries keep their numbers
-    per_joint["Q_ext"] = tree.external(force_symbols)
+    per_joint = {"g": g_x, "Q_ext": tree.external(force_symbols)}
     T = t(sum((sdot(tree.v[i], tree.h[i]) for i in tree.down), sp.S.Zero) / 2)
 
     # joints -> coordinates (M_q = N^T M_x N with the multipliers N), then the rotors
     mult = [j.multiplier for j in joints]
-    M, S = sp.zeros(n, n), sp.zeros(n, n)
+    rotors = [tree.sub(d.gear_ratio) ** 2 * tree.sub(d.motor_inertia) for d in model.drives]
+    rotors = [t(r) for r in rotors] + [sp.S.Zero] * (n - len(rotors))
+
+    def coordinates(per: dict[str, list]) -> dict[str, sp.Matrix]:
+        vecs = {name: sp.zeros(n, 1) for name in per}
+        for i, j in enumerate(joints):
+            for name, values_ in per.items():
+                vecs[name][j.coordinate] += mult[i] * values_[i]
+        return vecs
+
+    M = sp.zeros(n, n)
     for (i, k), val in Mx.items():
         a, b = joints[i].coordinate, joints[k].coordinate
         M[a, b] += mult[i] * mult[k] * val
         if i != k:
             M[b, a] += mult[i] * mult[k] * val
-    for (i, k), val in Sx.items():
-        S[joints[i].coordinate, joints[k].coordinate] += mult[i] * mult[k] * val
-    vecs = {name: sp.zeros(n, 1) for name in per_joint}
-    for i, j in enumerate(joints):
-        for name, values_ in per_joint.items():
-            vecs[name][j.coordinate] += mult[i] * values_[i]
-    for c, drive in enumerate(model.drives):
-        rotor = tree.sub(drive.gear_ratio) ** 2 * tree.sub(drive.motor_inertia)
-        if rotor != 0:
-            rotor = t(rotor)
-            M[c, c] += rotor
-            vecs["tau"][c] += rotor * qdd[c]
-            T = T + rotor * qd[c] ** 2 / 2
-    outputs = {"M": M.applyfunc(t), "S": S.applyfunc(t), "T": sp.Matrix([t(T)]), "U": sp.Matrix([U]),
-               **{k: v.applyfunc(t) for k, v in vecs.items()}}
+    for c, rotor in enumerate(rotors):
+        M[c, c] += rotor
+        T = T + rotor * qd[c] ** 2 / 2
+    outputs = {"M": M.applyfunc(t), "T": sp.Matrix([t(T)]), "U": sp.Matrix([U]),
+               **{k: v.applyfunc(t) for k, v in coordinates(per_joint).items()}}
     Q = outputs["Q"] = friction if friction is not None else sp.zeros(n, 1)
     if representable(joints):  # recorded after everything else, whose entries keep their numbers
-        armature = [t(tree.sub(d.gear_ratio) ** 2 * tree.sub(d.motor_inertia)) for d in model.drives]
-        armature += [sp.S.Zero] * (n - len(armature))
         tau = [sp.Add(u, Q[k], outputs["Q_ext"][k]) for k, u in enumerate(force_input_symbols(n))]
-        aba = articulated_body(tree, tau, armature)
+        aba = articulated_body(tree, tau, rotors)
         outputs["qdd"] = aba.qdd
         outputs["pivots"] = sp.Matrix(aba.pivots)
+
+    def coriolis_and_newton_euler() -> dict[str, sp.Matrix]:
+        """S and the Newton-Euler vectors: recorded when first read (an FMU without exact
+        derivatives reads neither; they are most of a long chain's derivation)."""
+        S = sp.zeros(n, n)
+        for (i, k), val in tree.coriolis_matrix().items():
+            S[joints[i].coordinate, joints[k].coordinate] += mult[i] * mult[k] * val
+        vecs = coordinates({"tau": tree.newton_euler(True, True), "cg": tree.newton_euler(False, True),
+                            "c": tree.newton_euler(False, False)})
+        for c, rotor in enumerate(rotors):
+            vecs["tau"][c] += rotor * qdd[c]
+        return {"S": S.applyfunc(t), **{k: v.applyfunc(t) for k, v in vecs.items()}}
+
+    outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler)
     return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(tree, n))
 
 

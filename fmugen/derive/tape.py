@@ -200,6 +200,53 @@ class KinematicFrame:
     jacobian: sp.Matrix
 
 
+class DeferredOutputs(dict):
+    """Outputs of which some are recorded only when first read.
+
+    ``record()`` returns the deferred outputs, all of them at once, recorded on the tape after
+    everything else: so the tape's numbering does not depend on which of them was read first,
+    and a caller that reads none of them (an FMU's forward dynamics and energy) does not pay
+    for them. ``in`` and iteration see the deferred names too.
+    """
+
+    def __init__(self, ready: dict, deferred: tuple[str, ...], record) -> None:
+        super().__init__(ready)
+        self._deferred, self._record = tuple(deferred), record
+
+    def _complete(self) -> None:
+        if self._record is not None:
+            record, self._record = self._record, None
+            self.update(record())
+
+    def __missing__(self, key: str):
+        if key in self._deferred and self._record is not None:
+            self._complete()
+            return self[key]
+        raise KeyError(key)
+
+    def __contains__(self, key: object) -> bool:
+        return dict.__contains__(self, key) or (key in self._deferred and self._record is not None)
+
+    def get(self, key, default=None):
+        return self[key] if key in self else default
+
+    def __iter__(self):
+        self._complete()
+        return dict.__iter__(self)
+
+    def keys(self):
+        self._complete()
+        return dict.keys(self)
+
+    def items(self):
+        self._complete()
+        return dict.items(self)
+
+    def values(self):
+        self._complete()
+        return dict.values(self)
+
+
 class Program:
     """A tape and the results of a derivation as expressions of its entries.
 

@@ -33,15 +33,15 @@ int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w)
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x9 = p[0] + p[1];
-    const double x66 = (1.0/x8);
-    const double x68 = -x5*x66;
-    const double x69 = x5*x68;
+    const double x44 = (1.0/x8);
+    const double x46 = -x44*x5;
+    const double x47 = x46*x5;
     w->x5 = x5;
     w->x8 = x8;
     w->x9 = x9;
-    w->x66 = x66;
-    w->x68 = x68;
-    w->x69 = x69;
+    w->x44 = x44;
+    w->x46 = x46;
+    w->x47 = x47;
     return FMUGEN_OK;
 }
 
@@ -71,26 +71,26 @@ int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     const double x15 = (x1*x1);
     const double x22 = -qd[1]*w->x5;
     const double x29 = -qd[0]*x0;
-    const double x53 = -x22*x29;
-    const double x54 = qd[1]*x22;
-    const double x59 = qd[1]*x29;
-    const double x67 = u[1] - x53;
-    const double x70 = x59*w->x69;
-    const double x72 = x67*w->x68 + x70;
-    const double x73 = x15*w->x69;
-    const double x77 = x0*x54 + x1*x72;
-    const double x79 = x73 + w->x9;
-    const double x80 = (1.0/x79);
-    const double x81 = u[0] + x77;
-    const double x83 = x80*x81;
-    const double x84 = -x1*x83;
-    const double x86 = x59 + x84;
-    const double x88 = (w->x5*x86 + x67)*w->x66;
-    if (!(x79 > 0.0) || !isfinite(x79) || !(w->x8 > 0.0) || !isfinite(w->x8)) {
+    const double x40 = qd[1]*x29;
+    const double x42 = -x22*x29;
+    const double x43 = qd[1]*x22;
+    const double x45 = u[1] - x42;
+    const double x48 = x40*w->x47;
+    const double x50 = x45*w->x46 + x48;
+    const double x51 = x15*w->x47;
+    const double x55 = x0*x43 + x1*x50;
+    const double x57 = x51 + w->x9;
+    const double x58 = (1.0/x57);
+    const double x59 = u[0] + x55;
+    const double x61 = x58*x59;
+    const double x62 = -x1*x61;
+    const double x64 = x40 + x62;
+    const double x66 = (w->x5*x64 + x45)*w->x44;
+    if (!(x57 > 0.0) || !isfinite(x57) || !(w->x8 > 0.0) || !isfinite(w->x8)) {
         return FMUGEN_ERR_NOT_PD;
     }
-    qdd[0] = x83;
-    qdd[1] = x88;
+    qdd[0] = x61;
+    qdd[1] = x66;
     return FMUGEN_OK;
 }
 
@@ -105,8 +105,8 @@ int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q,
     const double x28 = -qd[0]*x1;
     const double x30 = qd[0]*w->x9;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
-    const double x65 = (1.0/2.0)*qd[0]*x30 + (1.0/2.0)*qd[1]*x31 + (1.0/2.0)*x22*x28;
-    *T = x65;
+    const double x39 = (1.0/2.0)*qd[0]*x30 + (1.0/2.0)*qd[1]*x31 + (1.0/2.0)*x22*x28;
+    *T = x39;
     *U = 0;
     return FMUGEN_OK;
 }
@@ -123,12 +123,12 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x13 = -x1*w->x5;
     const double x22 = -qd[1]*w->x5;
     const double x29 = -qd[0]*x0;
-    const double x53 = -x22*x29;
-    const double x54 = qd[1]*x22;
-    const double x59 = qd[1]*x29;
-    const double x61 = -w->x5*x59;
-    const double x62 = x53 + x61;
-    const double x64 = x0*x54;
+    const double x40 = qd[1]*x29;
+    const double x42 = -x22*x29;
+    const double x43 = qd[1]*x22;
+    const double x85 = -x40*w->x5;
+    const double x86 = x42 + x85;
+    const double x88 = x0*x43;
     const double d0 = (w->x9);
     const double L0_0 = sqrt(d0);
     const double r0 = 1.0/L0_0;
@@ -140,8 +140,8 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
         return FMUGEN_ERR_NOT_PD;
     }
     {
-        const double z0 = ((u[0] + x64))*r0;
-        const double z1 = ((u[1] - x62) - L1_0*z0)*r1;
+        const double z0 = ((u[0] + x88))*r0;
+        const double z1 = ((u[1] - x86) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         qdd[1] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -150,22 +150,22 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
     const double x28 = -qd[0]*x1;
-    const double x36 = 2*x22;
-    const double x38 = x0*x36;
-    const double x48 = -qdd[0]*x0;
-    const double x50 = -qd[1]*x28 + x48;
-    const double x52 = -qdd[1]*w->x5;
-    const double x56 = x0*x52 - x1*x54;
-    const double x89 = -w->x5*x50;
+    const double x70 = 2*x22;
+    const double x72 = x0*x70;
+    const double x76 = -qdd[0]*x0;
+    const double x78 = -qd[1]*x28 + x76;
+    const double x80 = -qdd[1]*w->x5;
+    const double x82 = x0*x80 - x1*x43;
     const double x90 = x22*x28;
-    const double x91 = x89 + x90;
+    const double x91 = -w->x5*x78;
+    const double x92 = x90 + x91;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
-        const double z0 = ((x56))*r0;
-        const double z1 = ((-x91) - L1_0*z0)*r1;
+        const double z0 = ((x82))*r0;
+        const double z1 = ((-x92) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -176,7 +176,7 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
         dqdd_dqd[0] = 0.0;
     }
     {
-        const double z0 = ((x38))*r0;
+        const double z0 = ((x72))*r0;
         const double z1 = (-(L1_0*z0))*r1;
         const double w1 = (z1)*r1;
         dqdd_dqd[3] = w1;
@@ -215,12 +215,12 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
     const double x29 = -qd[0]*x0;
     const double x30 = qd[0]*w->x9;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
-    const double x34 = x29*w->x5;
-    const double x92 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x34;
+    const double x68 = x29*w->x5;
+    const double x89 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
     const double x93 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
     const double x94 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
     dT_dq[0] = 0;
-    dT_dq[1] = x92;
+    dT_dq[1] = x89;
     dT_dqd[0] = x93;
     dT_dqd[1] = x94;
     dU_dq[0] = 0;
@@ -240,14 +240,14 @@ int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const p
     const double x22 = -qd[1]*w->x5;
     const double x28 = -qd[0]*x1;
     const double x29 = -qd[0]*x0;
-    const double x34 = x29*w->x5;
-    const double x92 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x34;
+    const double x68 = x29*w->x5;
+    const double x89 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
     const double x95 = -x28*w->x5;
     const double x96 = -1.0/2.0*qd[1]*x95 - 1.0/2.0*x22*x28;
     const double x97 = (1.0/2.0)*qd[1]*x14 - 1.0/2.0*x0*x22;
-    const double x98 = -1.0/2.0*x34 - 1.0/2.0*x29*w->x5;
+    const double x98 = -1.0/2.0*x68 - 1.0/2.0*x29*w->x5;
     phi[0] = 0;
-    phi[1] = x92;
+    phi[1] = x89;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;

@@ -59,9 +59,9 @@ typedef struct {
     pr_robot_real x5;
     pr_robot_real x8;
     pr_robot_real x9;
-    pr_robot_real x66;
-    pr_robot_real x68;
-    pr_robot_real x69;
+    pr_robot_real x44;
+    pr_robot_real x46;
+    pr_robot_real x47;
 } pr_robot_prepared;
 
 /* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (2 adds, 6 muls, 0 function calls) */
