@@ -70,6 +70,35 @@ class Inertia:
         Iw = matvec(self.matrix(), w)
         return t.vector(add(Iw, cross(self.h, u))), t.vector([self.m * u[i] - c for i, c in enumerate(cross(self.h, w))])
 
+    def wrench(self, t: Tape, acc: Vec, U: list, euler: tuple | None = None) -> Spatial:
+        """The force ``(n, f)`` that gives the body the origin's (classical) acceleration ``acc``
+        and the spin ``U = [alpha]x + [omega]x^2`` (:func:`spin`).
+
+        Each point ``r`` of the body has the acceleration ``acc + U r``, so ``f = m acc + U h`` and
+        ``n = h x acc + int r x (U r) dm``, whose ``x`` component is ``(U S)_zy - (U S)_yz`` (and
+        cyclically) with the second moment ``S = int r r^T dm = tr(I)/2 E - I``; a multiple of
+        ``E`` added to ``U`` leaves it alone, so ``U`` enters through its off-diagonal entries
+        and the differences of its diagonal ones. ``euler = (alpha, omega)``: Euler's
+        ``n = h x acc + I alpha + omega x (I omega)`` instead (fewer operations where ``I`` has
+        few entries). (Either is ``I a + v x* (I v)`` with the spatial acceleration
+        ``a = (alpha, acc - omega x u)``, without the terms in the velocity ``u`` of the origin
+        that cancel there.)
+        """
+        I, h = self.matrix(), self.h
+        f = [self.m * acc[i] + sum((U[i][k] * h[k] for k in range(3)), sp.S.Zero) for i in range(3)]
+        n = cross(h, acc)
+        if euler is not None:
+            alpha, omega = euler
+            spin_ = t.vector(matvec(I, omega))
+            n = [a + b + c for a, b, c in zip(n, matvec(I, alpha), cross(omega, spin_))]
+            return t.vector(n), t.vector(f)
+        S = (sp.eye(3) * (I.trace() / 2) - I).applyfunc(t)  # parameters only: prepared once
+        for x in range(3):
+            y, z = (x + 1) % 3, (x + 2) % 3
+            d = t(U[z][z] - U[y][y]) if S[y, z] != 0 else 0
+            n[x] += U[z][x] * S[x, y] + U[z][y] * S[y, y] - U[y][x] * S[x, z] - U[y][z] * S[z, z] + S[y, z] * d
+        return t.vector(n), t.vector(f)
+
     def recorded(self, t: Tape) -> "Inertia":
         """The same inertia with every entry on the tape."""
         return Inertia(t(self.m), t.vector(self.h), tuple(t.vector(self.I)))
@@ -81,6 +110,15 @@ class Inertia:
     def zero() -> "Inertia":
         """No inertia."""
         return Inertia(sp.S.Zero, list(ZERO3), (sp.S.Zero,) * 6)
+
+
+def spin(t: Tape, alpha: Vec, omega: Vec) -> list:
+    """``U = [alpha]x + [omega]x^2`` (rows), so that a point at ``r`` has the acceleration
+    ``a + U r``; ``[omega]x^2 = omega omega^T - |omega|^2 E`` through the six products."""
+    P = {(a, b): t(omega[a] * omega[b]) for a in range(3) for b in range(a, 3)}
+    ax = [[0, -alpha[2], alpha[1]], [alpha[2], 0, -alpha[0]], [-alpha[1], alpha[0], 0]]
+    return [[t(-sum(P[k, k] for k in range(3) if k != a)) if a == b else t(P[min(a, b), max(a, b)] + ax[a][b])
+             for b in range(3)] for a in range(3)]
 
 
 def cross_motion(v: Spatial, w: Spatial) -> Spatial:

@@ -59,9 +59,9 @@ typedef struct {
     pr_robot_real x2;
     pr_robot_real x3;
     pr_robot_real x5;
-    pr_robot_real x59;
-    pr_robot_real x61;
+    pr_robot_real x60;
     pr_robot_real x62;
+    pr_robot_real x63;
 } pr_robot_prepared;
 
 /* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (2 adds, 6 muls, 0 function calls) */
@@ -73,7 +73,7 @@ int pr_robot_mass_matrix_prepared(const pr_robot_prepared *w, const pr_robot_rea
 /* Christoffel factorization S(q, qd), n x n row-major; c = S qd (0 adds, 4 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_coriolis_matrix_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *S);
 
-/* Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd (1 adds, 7 muls, 1 function calls, the parameter-only terms read from w) */
+/* Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd (0 adds, 3 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_coriolis_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *c);
 
 /* gravity terms g(q) = dU/dq (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
@@ -82,7 +82,7 @@ int pr_robot_gravity_prepared(const pr_robot_prepared *w, const pr_robot_real *q
 /* friction torques f(q, qd) (the model is M qdd + c + g + f = u) (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
 int pr_robot_friction_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *f);
 
-/* inverse dynamics tau = M qdd + c + g + f (5 adds, 12 muls, 2 function calls, the parameter-only terms read from w) */
+/* inverse dynamics tau = M qdd + c + g + f (3 adds, 9 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_inverse_dynamics_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *tau);
 
 /* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (7 adds, 16 muls, 2 function calls, the parameter-only terms read from w) */
@@ -91,10 +91,10 @@ int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
 /* kinetic energy T (links and rotors) and potential energy U (3 adds, 11 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
 
-/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (3 adds, 12 muls, 2 function calls, the parameter-only terms read from w) */
+/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (1 adds, 10 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_inverse_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *dtau_dq, pr_robot_real *dtau_dqd);
 
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (13 adds, 50 muls, 4 function calls, the parameter-only terms read from w) */
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (9 adds, 44 muls, 4 function calls, the parameter-only terms read from w) */
 int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
 
 /* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (7 adds, 24 muls, 2 function calls, the parameter-only terms read from w) */
@@ -106,10 +106,10 @@ int pr_robot_frame_pose_prepared(const pr_robot_prepared *w, const pr_robot_real
 /* Jacobian of a frame, 6 x NQ row-major: angular velocity (rows 0-2, rad/s) then velocity of the frame's origin (rows 3-5, m/s) in base-frame axes per unit of qd; counts for the costliest frame (0 adds, 0 muls, 0 function calls, the parameter-only terms read from w) */
 int pr_robot_frame_jacobian_prepared(const pr_robot_prepared *w, const pr_robot_real *q, int frame, pr_robot_real *J);
 
-/* regressor Y (n x 20 row-major) with tau = Y pi at fext = 0; pi the standard parameters (per link XX XY XZ YY YZ ZZ MX MY MZ M about its joint frame, then the drives' Ia Fv Fc) (7 adds, 15 muls, 2 function calls, the parameter-only terms read from w) */
+/* regressor Y (n x 20 row-major) with tau = Y pi at fext = 0; pi the standard parameters (per link XX XY XZ YY YZ ZZ MX MY MZ M about its joint frame, then the drives' Ia Fv Fc) (3 adds, 9 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_regressor_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *Y);
 
-/* base regressor Y_b (n x 4 row-major) with tau = Y_b pi_b at fext = 0: the independent columns of the regressor (6 adds, 13 muls, 2 function calls, the parameter-only terms read from w) */
+/* base regressor Y_b (n x 4 row-major) with tau = Y_b pi_b at fext = 0: the independent columns of the regressor (2 adds, 7 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_base_regressor_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *Yb);
 
 /* The same functions of the parameters p: each prepares them first (the work of pr_robot_prepare
