@@ -85,16 +85,11 @@ int pr_robot_coriolis_prepared(const pr_robot_prepared *w, const pr_robot_real *
         return FMUGEN_ERR_NULL;
     }
     const double x0 = fmugen_cos(q[1]);
-    const double x22 = -qd[1]*w->x5;
-    const double x29 = -qd[0]*x0;
-    const double x40 = qd[1]*x29;
-    const double x42 = -x22*x29;
-    const double x43 = qd[1]*x22;
-    const double x85 = -x40*w->x5;
-    const double x86 = x42 + x85;
-    const double x88 = x0*x43;
-    c[0] = -x88;
-    c[1] = x86;
+    const double x76 = (qd[1]*qd[1]);
+    const double x82 = -w->x5*x76;
+    const double x89 = x0*x82;
+    c[0] = -x89;
+    c[1] = 0;
     return FMUGEN_OK;
 }
 
@@ -128,20 +123,16 @@ int pr_robot_inverse_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x22 = -qd[1]*w->x5;
-    const double x29 = -qd[0]*x0;
-    const double x42 = -x22*x29;
-    const double x43 = qd[1]*x22;
-    const double x74 = qdd[0]*w->x9;
-    const double x75 = -qdd[0]*x1;
-    const double x77 = qd[1]*x29 + x75;
-    const double x79 = qdd[1]*w->x8 - w->x5*x77;
-    const double x80 = -qdd[1]*w->x5;
-    const double x81 = x42 + x79;
-    const double x83 = x0*x43 + x1*x80;
-    const double x84 = -x83 + x74;
-    tau[0] = x84;
-    tau[1] = x81;
+    const double x74 = -qdd[0]*x1;
+    const double x76 = (qd[1]*qd[1]);
+    const double x77 = qdd[0]*w->x9;
+    const double x81 = -qdd[1]*w->x5;
+    const double x82 = -w->x5*x76;
+    const double x84 = x0*x82 + x1*x81;
+    const double x85 = -x84 + x77;
+    const double x87 = qdd[1]*w->x8 - w->x5*x74;
+    tau[0] = x85;
+    tau[1] = x87;
     return FMUGEN_OK;
 }
 
@@ -205,21 +196,18 @@ int pr_robot_inverse_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x22 = -qd[1]*w->x5;
-    const double x28 = -qd[0]*x1;
-    const double x43 = qd[1]*x22;
     const double x70 = 2*x22;
     const double x72 = x0*x70;
-    const double x76 = -qdd[0]*x0;
-    const double x78 = -qd[1]*x28 + x76;
-    const double x80 = -qdd[1]*w->x5;
-    const double x82 = x0*x80 - x1*x43;
-    const double x90 = x22*x28;
-    const double x91 = -w->x5*x78;
-    const double x92 = x90 + x91;
+    const double x75 = -qdd[0]*x0;
+    const double x76 = (qd[1]*qd[1]);
+    const double x81 = -qdd[1]*w->x5;
+    const double x82 = -w->x5*x76;
+    const double x83 = x0*x81 - x1*x82;
+    const double x91 = -w->x5*x75;
     dtau_dq[0] = 0;
-    dtau_dq[1] = -x82;
+    dtau_dq[1] = -x83;
     dtau_dq[2] = 0;
-    dtau_dq[3] = x92;
+    dtau_dq[3] = x91;
     dtau_dqd[0] = 0;
     dtau_dqd[1] = -x72;
     dtau_dqd[2] = 0;
@@ -237,14 +225,9 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x13 = -x1*w->x5;
-    const double x22 = -qd[1]*w->x5;
-    const double x29 = -qd[0]*x0;
-    const double x40 = qd[1]*x29;
-    const double x42 = -x22*x29;
-    const double x43 = qd[1]*x22;
-    const double x85 = -x40*w->x5;
-    const double x86 = x42 + x85;
-    const double x88 = x0*x43;
+    const double x76 = (qd[1]*qd[1]);
+    const double x82 = -w->x5*x76;
+    const double x89 = x0*x82;
     const double d0 = (w->x9);
     const double L0_0 = sqrt(d0);
     const double r0 = 1.0/L0_0;
@@ -256,8 +239,8 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
         return FMUGEN_ERR_NOT_PD;
     }
     {
-        const double z0 = ((u[0] + x88))*r0;
-        const double z1 = ((u[1] - x86) - L1_0*z0)*r1;
+        const double z0 = ((u[0] + x89))*r0;
+        const double z1 = ((u[1]) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         qdd[1] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -265,23 +248,20 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     }
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
-    const double x28 = -qd[0]*x1;
+    const double x22 = -qd[1]*w->x5;
     const double x70 = 2*x22;
     const double x72 = x0*x70;
-    const double x76 = -qdd[0]*x0;
-    const double x78 = -qd[1]*x28 + x76;
-    const double x80 = -qdd[1]*w->x5;
-    const double x82 = x0*x80 - x1*x43;
-    const double x90 = x22*x28;
-    const double x91 = -w->x5*x78;
-    const double x92 = x90 + x91;
+    const double x75 = -qdd[0]*x0;
+    const double x81 = -qdd[1]*w->x5;
+    const double x83 = x0*x81 - x1*x82;
+    const double x91 = -w->x5*x75;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
-        const double z0 = ((x82))*r0;
-        const double z1 = ((-x92) - L1_0*z0)*r1;
+        const double z0 = ((x83))*r0;
+        const double z1 = ((-x91) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -332,13 +312,13 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
     const double x30 = qd[0]*w->x9;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
     const double x68 = x29*w->x5;
-    const double x89 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
-    const double x93 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
-    const double x94 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
+    const double x90 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
+    const double x92 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
+    const double x93 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
     dT_dq[0] = 0;
-    dT_dq[1] = x89;
-    dT_dqd[0] = x93;
-    dT_dqd[1] = x94;
+    dT_dq[1] = x90;
+    dT_dqd[0] = x92;
+    dT_dqd[1] = x93;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;
@@ -442,20 +422,12 @@ int pr_robot_regressor_prepared(const pr_robot_prepared *w, const pr_robot_real 
     }
     const double r0 = fmugen_cos(q[1]);
     const double r1 = fmugen_sin(q[1]);
-    const double r2 = -qd[0]*r1;
-    const double r3 = -qd[0]*r0;
-    const double r22 = -qdd[0]*r1;
-    const double r23 = -qdd[0]*r0;
-    const double r24 = qd[1]*r3 + r22;
-    const double r25 = -qd[1]*r2 + r23;
-    const double r48 = qd[1]*r2;
-    const double r49 = -(qd[1]*qd[1]);
-    const double r50 = r25 + r48;
-    const double r51 = qdd[1]*r0 + r1*r49;
-    const double r52 = qd[1]*r3;
-    const double r53 = -r24 + r52;
-    const double r54 = r0*r49 - qdd[1]*r1;
-    const double r55 = r0*r50 - r1*r53;
+    const double r19 = -qdd[0]*r1;
+    const double r20 = -qdd[0]*r0;
+    const double r21 = (qd[1]*qd[1]);
+    const double r53 = qdd[1]*r0 - r1*r21;
+    const double r54 = -qdd[1]*r1 - r0*r21;
+    const double r55 = r0*r20 + r1*r19;
     Y[0] = 0;
     Y[1] = 0;
     Y[2] = 0;
@@ -472,7 +444,7 @@ int pr_robot_regressor_prepared(const pr_robot_prepared *w, const pr_robot_real 
     Y[13] = 0;
     Y[14] = 0;
     Y[15] = 0;
-    Y[16] = -r51;
+    Y[16] = -r53;
     Y[17] = -r54;
     Y[18] = 0;
     Y[19] = -r55;
@@ -492,8 +464,8 @@ int pr_robot_regressor_prepared(const pr_robot_prepared *w, const pr_robot_real 
     Y[33] = 0;
     Y[34] = 0;
     Y[35] = qdd[1];
-    Y[36] = r50;
-    Y[37] = r53;
+    Y[36] = r20;
+    Y[37] = -r19;
     Y[38] = 0;
     Y[39] = 0;
     return FMUGEN_OK;
@@ -507,27 +479,19 @@ int pr_robot_base_regressor_prepared(const pr_robot_prepared *w, const pr_robot_
     }
     const double r0 = fmugen_cos(q[1]);
     const double r1 = fmugen_sin(q[1]);
-    const double r2 = -qd[0]*r1;
-    const double r3 = -qd[0]*r0;
-    const double r22 = -qdd[0]*r1;
-    const double r23 = -qdd[0]*r0;
-    const double r24 = qd[1]*r3 + r22;
-    const double r25 = -qd[1]*r2 + r23;
-    const double r48 = qd[1]*r2;
-    const double r49 = -(qd[1]*qd[1]);
-    const double r50 = r25 + r48;
-    const double r51 = qdd[1]*r0 + r1*r49;
-    const double r52 = qd[1]*r3;
-    const double r53 = -r24 + r52;
-    const double r54 = r0*r49 - qdd[1]*r1;
+    const double r19 = -qdd[0]*r1;
+    const double r20 = -qdd[0]*r0;
+    const double r21 = (qd[1]*qd[1]);
+    const double r53 = qdd[1]*r0 - r1*r21;
+    const double r54 = -qdd[1]*r1 - r0*r21;
     Yb[0] = qdd[0];
     Yb[1] = 0;
-    Yb[2] = -r51;
+    Yb[2] = -r53;
     Yb[3] = -r54;
     Yb[4] = 0;
     Yb[5] = qdd[1];
-    Yb[6] = r50;
-    Yb[7] = r53;
+    Yb[6] = r20;
+    Yb[7] = -r19;
     return FMUGEN_OK;
 }
 

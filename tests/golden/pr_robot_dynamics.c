@@ -121,14 +121,9 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x13 = -x1*w->x5;
-    const double x22 = -qd[1]*w->x5;
-    const double x29 = -qd[0]*x0;
-    const double x40 = qd[1]*x29;
-    const double x42 = -x22*x29;
-    const double x43 = qd[1]*x22;
-    const double x85 = -x40*w->x5;
-    const double x86 = x42 + x85;
-    const double x88 = x0*x43;
+    const double x76 = (qd[1]*qd[1]);
+    const double x82 = -w->x5*x76;
+    const double x89 = x0*x82;
     const double d0 = (w->x9);
     const double L0_0 = sqrt(d0);
     const double r0 = 1.0/L0_0;
@@ -140,8 +135,8 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
         return FMUGEN_ERR_NOT_PD;
     }
     {
-        const double z0 = ((u[0] + x88))*r0;
-        const double z1 = ((u[1] - x86) - L1_0*z0)*r1;
+        const double z0 = ((u[0] + x89))*r0;
+        const double z1 = ((u[1]) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         qdd[1] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -149,23 +144,20 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     }
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
-    const double x28 = -qd[0]*x1;
+    const double x22 = -qd[1]*w->x5;
     const double x70 = 2*x22;
     const double x72 = x0*x70;
-    const double x76 = -qdd[0]*x0;
-    const double x78 = -qd[1]*x28 + x76;
-    const double x80 = -qdd[1]*w->x5;
-    const double x82 = x0*x80 - x1*x43;
-    const double x90 = x22*x28;
-    const double x91 = -w->x5*x78;
-    const double x92 = x90 + x91;
+    const double x75 = -qdd[0]*x0;
+    const double x81 = -qdd[1]*w->x5;
+    const double x83 = x0*x81 - x1*x82;
+    const double x91 = -w->x5*x75;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
-        const double z0 = ((x82))*r0;
-        const double z1 = ((-x92) - L1_0*z0)*r1;
+        const double z0 = ((x83))*r0;
+        const double z1 = ((-x91) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -216,13 +208,13 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
     const double x30 = qd[0]*w->x9;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
     const double x68 = x29*w->x5;
-    const double x89 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
-    const double x93 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
-    const double x94 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
+    const double x90 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
+    const double x92 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
+    const double x93 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
     dT_dq[0] = 0;
-    dT_dq[1] = x89;
-    dT_dqd[0] = x93;
-    dT_dqd[1] = x94;
+    dT_dq[1] = x90;
+    dT_dqd[0] = x92;
+    dT_dqd[1] = x93;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;
@@ -241,25 +233,25 @@ int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const p
     const double x28 = -qd[0]*x1;
     const double x29 = -qd[0]*x0;
     const double x68 = x29*w->x5;
-    const double x89 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
-    const double x95 = -x28*w->x5;
-    const double x96 = -1.0/2.0*qd[1]*x95 - 1.0/2.0*x22*x28;
-    const double x97 = (1.0/2.0)*qd[1]*x14 - 1.0/2.0*x0*x22;
-    const double x98 = -1.0/2.0*x68 - 1.0/2.0*x29*w->x5;
+    const double x90 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
+    const double x94 = -x28*w->x5;
+    const double x95 = -1.0/2.0*qd[1]*x94 - 1.0/2.0*x22*x28;
+    const double x96 = (1.0/2.0)*qd[1]*x14 - 1.0/2.0*x0*x22;
+    const double x97 = -1.0/2.0*x68 - 1.0/2.0*x29*w->x5;
     phi[0] = 0;
-    phi[1] = x89;
+    phi[1] = x90;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;
-    dphi_dq[3] = x96;
+    dphi_dq[3] = x95;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
-    dphi_dqd[2] = x97;
-    dphi_dqd[3] = x98;
+    dphi_dqd[2] = x96;
+    dphi_dqd[3] = x97;
     dmom_dq[0] = 0;
-    dmom_dq[1] = x97;
+    dmom_dq[1] = x96;
     dmom_dq[2] = 0;
-    dmom_dq[3] = x98;
+    dmom_dq[3] = x97;
     return FMUGEN_OK;
 }
 
