@@ -210,3 +210,26 @@ def test_merged_body_from_its_parts_equals_the_body():
         assert num(rec.h[k]) == pytest.approx(float(body.first_moment[k].xreplace(values)), abs=1e-12)
     for (i, j), v in zip(SYM, rec.I):
         assert num(v) == pytest.approx(float(body.inertia[i, j].xreplace(values)), abs=1e-12)
+
+
+def test_deferred_outputs_are_recorded_once_in_a_fixed_place():
+    """S and the Newton-Euler vectors are recorded when first read, all at once: a derivation
+    that made an FMU's forward dynamics and energy first (which read neither), or two threads
+    generating at once, give the same C as a fresh derivation."""
+    import threading
+
+    from fmugen.codegen import CConfig, generate
+
+    model = fmugen.load_model(MODELS / "puma560.toml")
+    reference = generate(fmugen.derive(model)).files
+    dyn = fmugen.derive(model)
+    generate(dyn, CConfig(derivatives=False, functions=("forward_dynamics", "energy")))
+    assert not dict.__contains__(dyn.program.outputs, "S")  # the FMU's functions did not need it
+    assert generate(dyn).files == reference
+    shared, results = fmugen.derive(model), []
+    threads = [threading.Thread(target=lambda: results.append(generate(shared).files)) for _ in range(2)]
+    for th in threads:
+        th.start()
+    for th in threads:
+        th.join()
+    assert len(results) == 2 and all(r == reference for r in results)

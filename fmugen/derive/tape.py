@@ -12,6 +12,7 @@ the tape is linear in its length, and identical entries are shared when they are
 """
 from __future__ import annotations
 
+import threading
 from collections.abc import Iterable
 from dataclasses import dataclass
 
@@ -212,16 +213,19 @@ class DeferredOutputs(dict):
     def __init__(self, ready: dict, deferred: tuple[str, ...], record) -> None:
         super().__init__(ready)
         self._deferred, self._record = tuple(deferred), record
+        self._lock = threading.Lock()  # (threads generating C from one derivation read them at once)
 
     def _complete(self) -> None:
-        if self._record is not None:
-            record, self._record = self._record, None
-            self.update(record())
+        with self._lock:
+            if self._record is not None:
+                self.update(self._record())
+                self._record = None
 
     def __missing__(self, key: str):
-        if key in self._deferred and self._record is not None:
+        if key in self._deferred:
             self._complete()
-            return self[key]
+            if dict.__contains__(self, key):
+                return dict.__getitem__(self, key)
         raise KeyError(key)
 
     def __contains__(self, key: object) -> bool:
