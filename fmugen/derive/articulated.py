@@ -38,7 +38,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..model.geometry import PRODUCT_ROUND_OFF, snap
-from .spatial import Inertia, JointMap, Spatial, add, cross_force, sdot
+from .spatial import Inertia, JointMap, Spatial, add, cross, matvec, sdot
 from .tape import Tape
 
 Block = list  # 3 x 3, a list of rows
@@ -203,6 +203,26 @@ def _scaled(v: Spatial, k) -> Spatial:
     return [x * k for x in v[0]], [x * k for x in v[1]]
 
 
+def bias_force(t: Tape, b: Inertia, v: Spatial) -> Spatial:
+    """``v x* I v`` in the classical form: ``(w x I_O w + h x (w x u), m w x u + w x (w x h))``.
+
+    Exact (Jacobi's identity, and ``u x m u = 0``), and without the terms that cancel in the
+    spatial form: a regrouped link has ``m = 0``, and ``w x u`` vanishes where the frame origin
+    stands still.
+    """
+    w, u = v
+    wu = t.vector(cross(w, u))
+    wh = t.vector(cross(w, b.h))
+    Iw = t.vector(matvec(b.matrix(), w))
+    return (t.vector(add(cross(w, Iw), cross(b.h, wu))),
+            t.vector([b.m * x + y for x, y in zip(wu, cross(w, wh))]))
+
+
+def _nonzero(X: "Articulated", columns: list[int]) -> int:
+    """How many entries of ``X`` in ``columns`` are not structurally zero."""
+    return sum(1 for r in range(6) for k in columns if X.entry(r, k) != 0)
+
+
 def _plus(t: Tape, a: Spatial, b: Spatial) -> Spatial:
     return t.vector(add(a[0], b[0])), t.vector(add(a[1], b[1]))
 
@@ -224,8 +244,8 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
     S = [_scaled(tree.maps[i].axis, joints[i].multiplier) for i in range(n)]
     c = [tuple(t.vector(x) for x in _scaled(tree.sdot[i], tree.xd[i])) for i in range(n)]
     IA = [Articulated.rigid(b) for b in tree.bodies]
-    pA = [tuple(t.vector(x) for x in cross_force(tree.v[i], tree.h[i])) for i in range(n)]
-    U, Dinv, u, D = ([None] * n for _ in range(4))
+    pA = [bias_force(t, tree.bodies[i], tree.v[i]) for i in range(n)]
+    U, Dinv, u, D, w = ([None] * n for _ in range(5))
     for i in tree.up:
         j, k = joints[i], joints[i].coordinate
         X = IA[i].recorded(t)
@@ -242,9 +262,16 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
             continue
         Ia = Articulated.from_entries(
             lambda r, s: sp.S.Zero if free and (r in axis or s in axis) else t(X.entry(r, s) - flat[r] * UD[s]))
-        b = Ia.times(t, c[i])
-        pa = t.vector([pA[i][0][r] + b[0][r] + UD[r] * u[i] for r in range(3)]), \
-            t.vector([pA[i][1][r] + b[1][r] + UD[r + 3] * u[i] for r in range(3)])
+        support = [k for k, x in enumerate([*c[i][0], *c[i][1]]) if x != 0]
+        if _nonzero(X, support) + 1 < _nonzero(Ia, support):  # a leaf: I^A, the body, is sparser than I^a
+            # I^a c + U u / D = I^A c + U (u - U . c) / D, as U . c = S . I^A c
+            b = X.times(t, c[i])
+            w[i] = t(u[i] - sdot(S[i], b))
+            pa = _plus(t, _plus(t, pA[i], b), _scaled(([UD[r] for r in range(3)], UD[3:]), w[i]))
+        else:
+            b = Ia.times(t, c[i])
+            pa = t.vector([pA[i][0][r] + b[0][r] + UD[r] * u[i] for r in range(3)]), \
+                t.vector([pA[i][1][r] + b[1][r] + UD[r + 3] * u[i] for r in range(3)])
         m = tree.maps[i]
         IA[j.parent] = IA[j.parent] + carried_up(m, Ia)
         pA[j.parent] = _plus(t, pA[j.parent], m.force_up(pa))
@@ -253,8 +280,12 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
     base = ([sp.S.Zero] * 3, [-x for x in tree.gravity])
     for i in tree.down:
         j = joints[i]
-        w, v = tree.maps[i].motion_down(a[j.parent] if j.parent >= 0 else base)
-        ap = t.vector(add(w, c[i][0])), t.vector(add(v, c[i][1]))
+        wa, va = tree.maps[i].motion_down(a[j.parent] if j.parent >= 0 else base)
+        if w[i] is not None and not any(k.parent == i for k in joints):  # a leaf: a' is not needed
+            x = t(Dinv[i] * (w[i] - sdot(U[i], (wa, va))))
+            qdd[j.coordinate] = x
+            continue
+        ap = t.vector(add(wa, c[i][0])), t.vector(add(va, c[i][1]))
         x = t(Dinv[i] * (u[i] - sdot(U[i], ap)))
         qdd[j.coordinate] = x
         a[i] = _plus(t, ap, _scaled(S[i], x))
