@@ -39,6 +39,7 @@ import sympy as sp
 
 from ..model.geometry import PRODUCT_ROUND_OFF, snap
 from .spatial import Inertia, JointMap, Spatial, add, cross, matvec, sdot
+from .slide import slid
 from .tape import Tape
 
 Block = list  # 3 x 3, a list of rows
@@ -241,10 +242,12 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
         The rotor inertia added to each coordinate's pivot (n expressions, 0 where there is none).
     """
     t, joints, n = tree.t, tree.joints, len(tree.joints)
-    S = [_scaled(tree.maps[i].axis, joints[i].multiplier) for i in range(n)]
-    c = [tuple(t.vector(x) for x in _scaled(tree.sdot[i], tree.xd[i])) for i in range(n)]
-    IA = [Articulated.rigid(b) for b in tree.bodies]
-    pA = [bias_force(t, tree.bodies[i], tree.v[i]) for i in range(n)]
+    frames = slid(tree) or tree  # joint frames slid along their axes where that shortens the offsets
+    maps = frames.maps
+    S = [_scaled(maps[i].axis, joints[i].multiplier) for i in range(n)]
+    c = [tuple(t.vector(x) for x in _scaled(frames.sdot[i], tree.xd[i])) for i in range(n)]
+    IA = [Articulated.rigid(b) for b in frames.bodies]
+    pA = [bias_force(t, frames.bodies[i], frames.v[i]) for i in range(n)]
     U, Dinv, u, D, w = ([None] * n for _ in range(5))
     for i in tree.up:
         j, k = joints[i], joints[i].coordinate
@@ -272,7 +275,7 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
             b = Ia.times(t, c[i])
             pa = t.vector([pA[i][0][r] + b[0][r] + UD[r] * u[i] for r in range(3)]), \
                 t.vector([pA[i][1][r] + b[1][r] + UD[r + 3] * u[i] for r in range(3)])
-        m = tree.maps[i]
+        m = maps[i]
         IA[j.parent] = IA[j.parent] + carried_up(m, Ia)
         pA[j.parent] = _plus(t, pA[j.parent], m.force_up(pa))
     qdd = [sp.S.Zero] * n
@@ -280,7 +283,7 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
     base = ([sp.S.Zero] * 3, [-x for x in tree.gravity])
     for i in tree.down:
         j = joints[i]
-        wa, va = tree.maps[i].motion_down(a[j.parent] if j.parent >= 0 else base)
+        wa, va = maps[i].motion_down(a[j.parent] if j.parent >= 0 else base)
         if w[i] is not None and not any(k.parent == i for k in joints):  # a leaf: a' is not needed
             x = t(Dinv[i] * (w[i] - sdot(U[i], (wa, va))))
             qdd[j.coordinate] = x

@@ -70,7 +70,7 @@ class _Tree:
 
     def __init__(self, model: Model, q, qd, qdd, values: dict | None, force_symbols: list,
                  regrouped: bool = False) -> None:
-        self.model, self.values = model, values
+        self.model, self.values, self.q = model, values, q
         self.joints = joint_tree(model, values)
         self.t = t = Tape([*q, *qd, *qdd, *force_symbols, *force_input_symbols(len(q))])
         self.gravity = [self.sub(v) for v in model.gravity]
