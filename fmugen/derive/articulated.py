@@ -39,7 +39,7 @@ import sympy as sp
 
 from ..model.geometry import PRODUCT_ROUND_OFF, snap
 from .spatial import Inertia, JointMap, Spatial, add, cross, matvec, sdot
-from .slide import slid
+from .slide import choices, on_tape, slid
 from .tape import Tape
 
 Block = list  # 3 x 3, a list of rows
@@ -241,8 +241,19 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
     armature
         The rotor inertia added to each coordinate's pivot (n expressions, 0 where there is none).
     """
+    options = choices(tree.joints)  # joint frames slid along their axes: the shortest recursion
+    if len(options) > 1:
+        def cost(delta: list) -> tuple[int, int]:
+            trial = on_tape(tree, tree.t.copy())
+            ops = trial.t.operations(list(_recorded(trial, slid(trial, delta), tau, armature).qdd), True)
+            return ops["adds"] + ops["muls"], sum(1 for d in delta if d != 0)
+        options = [min(options, key=cost)]
+    return _recorded(tree, slid(tree, options[0]), tau, armature)
+
+
+def _recorded(tree, frames, tau, armature) -> ArticulatedBody:
+    """The three passes on ``tree``'s tape, in the joint frames of ``frames`` (:class:`Slid` or the tree)."""
     t, joints, n = tree.t, tree.joints, len(tree.joints)
-    frames = slid(tree) or tree  # joint frames slid along their axes where that shortens the offsets
     maps = frames.maps
     S = [_scaled(maps[i].axis, joints[i].multiplier) for i in range(n)]
     c = [tuple(t.vector(x) for x in _scaled(frames.sdot[i], tree.xd[i])) for i in range(n)]

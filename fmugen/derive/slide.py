@@ -13,13 +13,18 @@ acceleration across each offset, at a cost that grows with its nonzero component
 zeroes the component of ``r`` along ``E z`` (the Denavit-Hartenberg ``d`` of the joint) moves
 that component to the children's offsets, where it vanishes again for a child whose axis is
 parallel (the UR5's shoulder, elbow and first wrist joint) and costs a component for the others.
-The slides are chosen (exhaustively, base to tip) to minimise the carrying cost; the pivots and
-accelerations do not depend on them (the joint axes, as lines, stay where they are).
+The offsets' cost is not all: a chain of origins on the axes before them has no linear velocity,
+which shortens the bias forces and accelerations too. So :func:`choices` lists every choice when
+there are few (:data:`LIMIT`; a slide of a root moves only its children and is not tried), and
+the articulated-body algorithm takes the one with the fewest operations; with more, the choice of
+:func:`slides`, which minimises a rough cost of the offsets (:data:`COST`) over the tree. The
+pivots and accelerations do not depend on the slides (the joint axes, as lines, stay put).
 """
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
 from functools import lru_cache
+from types import SimpleNamespace
 
 import sympy as sp
 
@@ -29,6 +34,8 @@ from .spatial import Inertia, JointMap, Spatial, add, cross_motion, translate
 
 #: Rough operations of carrying an articulated inertia across an offset with 0..3 nonzero components.
 COST = (0, 3, 5, 7)
+#: At most this many choices of slides are tried one by one.
+LIMIT = 8
 
 
 @dataclass(frozen=True)
@@ -59,6 +66,32 @@ def _offset(joint, delta_parent, delta) -> list:
     return [snap(sp.sympify(x), ROUND_OFF, (0,)) for x in r]
 
 
+def _along(joint, delta_parent) -> sp.Expr | None:
+    """The slide that zeroes the offset's component along the joint axis, or ``None`` (none there)."""
+    axis = _axis(joint.fixed.rotation)
+    if axis is None:
+        return None
+    k, sign = axis
+    along = joint.fixed.translation[k] - (delta_parent if k == 2 else 0)
+    return sp.sympify(-sign * along) if snap(sp.sympify(along), ROUND_OFF, (0,)) != 0 else None
+
+
+def choices(joints) -> list[list]:
+    """The choices of slides to try: all of them (roots not slid) if at most :data:`LIMIT`, else
+    none and the one of :func:`slides`; the first is always no slide at all."""
+    combos: list[list] = [[]]
+    for joint in joints:
+        new = []
+        for d in combos:
+            slide = _along(joint, d[joint.parent]) if joint.parent >= 0 else None
+            new += [d + [sp.S.Zero]] + ([d + [slide]] if slide is not None else [])
+        combos = new
+        if len(combos) > LIMIT:
+            best = slides(joints)
+            return [[sp.S.Zero] * len(joints)] + ([best] if any(x != 0 for x in best) else [])
+    return combos
+
+
 def slides(joints) -> list:
     """The slide ``delta_j`` of each joint frame (0: not moved), cheapest carrying first."""
     children = [[k for k, c in enumerate(joints) if c.parent == j] for j in range(len(joints))]
@@ -66,13 +99,8 @@ def slides(joints) -> list:
     @lru_cache(maxsize=None)
     def best(j: int, delta_parent) -> tuple[int, tuple]:
         joint = joints[j]
-        options = [sp.S.Zero]
-        axis = _axis(joint.fixed.rotation)
-        if axis is not None:
-            k, sign = axis
-            along = joint.fixed.translation[k] - (delta_parent if k == 2 else 0)
-            if snap(sp.sympify(along), ROUND_OFF, (0,)) != 0:
-                options.append(sp.sympify(-sign * along))
+        slide = _along(joint, delta_parent)
+        options = [sp.S.Zero] + ([slide] if slide is not None else [])
         found = None
         for delta in options:
             own = 0 if joint.parent < 0 else COST[sum(1 for x in _offset(joint, delta_parent, delta) if x != 0)]
@@ -89,12 +117,18 @@ def slides(joints) -> list:
     return out
 
 
-def slid(tree) -> Slid | None:
-    """The tree in slid joint frames, or ``None`` where no slide helps."""
+def on_tape(tree, t):
+    """A copy of ``tree`` that records on ``t`` (a copy of its tape), to try a choice of slides."""
+    return SimpleNamespace(t=t, joints=tree.joints, maps=[JointMap(t, j, tree.q[j.coordinate]) for j in tree.joints],
+                           bodies=tree.bodies, v=tree.v, sdot=tree.sdot, xd=tree.xd, q=tree.q, up=tree.up,
+                           down=tree.down, gravity=tree.gravity)
+
+
+def slid(tree, delta: list):
+    """The tree in joint frames slid by ``delta`` (:class:`Slid`), or ``tree`` itself if none is."""
     joints, t = tree.joints, tree.t
-    delta = slides(joints)
     if all(d == 0 for d in delta):
-        return None
+        return tree
     maps, bodies = [], []
     for j, joint in enumerate(joints):
         dp = delta[joint.parent] if joint.parent >= 0 else sp.S.Zero
@@ -113,4 +147,4 @@ def slid(tree) -> Slid | None:
     return Slid(maps, bodies, v, sdot)
 
 
-__all__ = ["COST", "Slid", "slid", "slides"]
+__all__ = ["COST", "LIMIT", "Slid", "choices", "on_tape", "slid", "slides"]

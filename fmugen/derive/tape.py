@@ -106,6 +106,14 @@ class Tape:
             self._varying.add(sym)
         return sym
 
+    def copy(self) -> "Tape":
+        """An independent copy: what is recorded on it is not recorded here."""
+        other = Tape(self._varying_inputs, self.prefix)
+        other.entries, other._index, other._position = list(self.entries), dict(self._index), dict(self._position)
+        other._deps, other._varying = list(self._deps), set(self._varying)
+        other._expanded, other._counts = dict(self._expanded), dict(self._counts)
+        return other
+
     def vector(self, exprs: Iterable[sp.Expr]) -> list[sp.Expr]:
         """Record each component of a vector."""
         return [self(e) for e in exprs]
