@@ -165,14 +165,17 @@ def rotate(t: Tape, X: Articulated, R: sp.Matrix) -> Articulated:
 
 def translate(t: Tape, X: Articulated, p) -> Articulated:
     """``X`` about a point at ``-p`` (as :func:`fmugen.derive.spatial.translate`): with ``P = [p]x``,
-    ``W = P C``: ``A - B P - (B P)^T - W P``, ``B + W``, ``C``."""
+    ``W = P C``: ``A - B P - (B P)^T - W P``, ``B + W``, ``C`` (the diagonal of ``B P + (B P)^T`` as
+    ``B (2 P)``, one multiplication less where ``p`` is a number)."""
     if all(v == 0 for v in p):
         return X
     P = _skew(p)
     W = _record(t, _mul(P, X.C))
-    BP = _record(t, _mul(X.B, P))
+    BP = _mul(X.B, P)
+    BP2 = _mul(X.B, [[2 * x for x in row] for row in P])  # the diagonal's 2 (B P)_ii, 2 P folded
+    BP = [[BP2[i][j] if i == j else t(BP[i][j]) for j in range(3)] for i in range(3)]
     WP = _mul(W, P)
-    A = [[X.A[i][j] - BP[i][j] - BP[j][i] - WP[i][j] for j in range(3)] for i in range(3)]
+    A = [[X.A[i][j] - (BP[i][i] if i == j else BP[i][j] + BP[j][i]) - WP[i][j] for j in range(3)] for i in range(3)]
     return Articulated(_record(t, A, True), _record(t, [[X.B[i][j] + W[i][j] for j in range(3)] for i in range(3)]),
                        X.C)
 
