@@ -59,9 +59,9 @@ typedef struct {
     pr_robot_real x2;
     pr_robot_real x3;
     pr_robot_real x5;
-    pr_robot_real x59;
-    pr_robot_real x61;
+    pr_robot_real x60;
     pr_robot_real x62;
+    pr_robot_real x63;
 } pr_robot_prepared;
 
 /* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (2 adds, 6 muls, 0 function calls) */

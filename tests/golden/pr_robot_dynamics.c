@@ -33,15 +33,15 @@ int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w)
     const double x2 = p[0] + p[1];
     const double x3 = -p[3]*p[1];
     const double x5 = p[4] + p[1]*(p[3]*p[3]);
-    const double x59 = (1.0/x5);
-    const double x61 = -x3*x59;
-    const double x62 = x3*x61;
+    const double x60 = (1.0/x5);
+    const double x62 = -x3*x60;
+    const double x63 = x3*x62;
     w->x2 = x2;
     w->x3 = x3;
     w->x5 = x5;
-    w->x59 = x59;
-    w->x61 = x61;
+    w->x60 = x60;
     w->x62 = x62;
+    w->x63 = x63;
     return FMUGEN_OK;
 }
 
@@ -71,26 +71,26 @@ int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     const double x8 = (x1*x1);
     const double x15 = -qd[1]*w->x3;
     const double x22 = -qd[0]*x0;
-    const double x46 = -x15*x22;
     const double x47 = qd[1]*x15;
     const double x52 = qd[1]*x22;
-    const double x60 = u[1] - x46;
-    const double x63 = x52*w->x62;
-    const double x65 = x60*w->x61 + x63;
-    const double x66 = w->x62*x8;
-    const double x70 = x0*x47 + x1*x65;
-    const double x72 = w->x2 + x66;
-    const double x73 = (1.0/x72);
-    const double x74 = u[0] + x70;
-    const double x76 = x73*x74;
-    const double x77 = -x1*x76;
-    const double x79 = x52 + x77;
-    const double x81 = (w->x3*x79 + x60)*w->x59;
-    if (!(x72 > 0.0) || !isfinite(x72) || !(w->x5 > 0.0) || !isfinite(w->x5)) {
+    const double x54 = -w->x3*x52;
+    const double x61 = u[1] + x54;
+    const double x64 = x52*w->x63;
+    const double x66 = x61*w->x62 + x64;
+    const double x67 = w->x63*x8;
+    const double x71 = x0*x47 + x1*x66;
+    const double x73 = w->x2 + x67;
+    const double x74 = (1.0/x73);
+    const double x75 = u[0] + x71;
+    const double x77 = x74*x75;
+    const double x78 = -x1*x77;
+    const double x80 = x52 + x78;
+    const double x82 = (w->x3*x80 + x61)*w->x60;
+    if (!(x73 > 0.0) || !isfinite(x73) || !(w->x5 > 0.0) || !isfinite(w->x5)) {
         return FMUGEN_ERR_NOT_PD;
     }
-    qdd[0] = x76;
-    qdd[1] = x81;
+    qdd[0] = x77;
+    qdd[1] = x82;
     return FMUGEN_OK;
 }
 
@@ -156,16 +156,16 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x43 = -qd[1]*x21 + x41;
     const double x45 = -qdd[1]*w->x3;
     const double x49 = x0*x45 - x1*x47;
-    const double x82 = -w->x3*x43;
-    const double x83 = x15*x21;
-    const double x84 = x82 + x83;
+    const double x83 = -w->x3*x43;
+    const double x84 = x15*x21;
+    const double x85 = x83 + x84;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
         const double z0 = ((x49))*r0;
-        const double z1 = ((-x84) - L1_0*z0)*r1;
+        const double z1 = ((-x85) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -216,13 +216,13 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
     const double x23 = qd[0]*w->x2;
     const double x24 = qd[1]*w->x5 - x21*w->x3;
     const double x27 = x22*w->x3;
-    const double x85 = (1.0/2.0)*x15*x22 - 1.0/2.0*qd[1]*x27;
-    const double x86 = (1.0/2.0)*x23 + (1.0/2.0)*qd[0]*w->x2 - 1.0/2.0*qd[1]*x6 - 1.0/2.0*x1*x15;
-    const double x87 = (1.0/2.0)*x24 + (1.0/2.0)*qd[1]*w->x5 - 1.0/2.0*x21*w->x3;
+    const double x86 = (1.0/2.0)*x15*x22 - 1.0/2.0*qd[1]*x27;
+    const double x87 = (1.0/2.0)*x23 + (1.0/2.0)*qd[0]*w->x2 - 1.0/2.0*qd[1]*x6 - 1.0/2.0*x1*x15;
+    const double x88 = (1.0/2.0)*x24 + (1.0/2.0)*qd[1]*w->x5 - 1.0/2.0*x21*w->x3;
     dT_dq[0] = 0;
-    dT_dq[1] = x85;
-    dT_dqd[0] = x86;
-    dT_dqd[1] = x87;
+    dT_dq[1] = x86;
+    dT_dqd[0] = x87;
+    dT_dqd[1] = x88;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;
@@ -241,25 +241,25 @@ int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const p
     const double x21 = -qd[0]*x1;
     const double x22 = -qd[0]*x0;
     const double x27 = x22*w->x3;
-    const double x85 = (1.0/2.0)*x15*x22 - 1.0/2.0*qd[1]*x27;
-    const double x88 = -x21*w->x3;
-    const double x89 = -1.0/2.0*qd[1]*x88 - 1.0/2.0*x15*x21;
-    const double x90 = (1.0/2.0)*qd[1]*x7 - 1.0/2.0*x0*x15;
-    const double x91 = -1.0/2.0*x27 - 1.0/2.0*x22*w->x3;
+    const double x86 = (1.0/2.0)*x15*x22 - 1.0/2.0*qd[1]*x27;
+    const double x89 = -x21*w->x3;
+    const double x90 = -1.0/2.0*qd[1]*x89 - 1.0/2.0*x15*x21;
+    const double x91 = (1.0/2.0)*qd[1]*x7 - 1.0/2.0*x0*x15;
+    const double x92 = -1.0/2.0*x27 - 1.0/2.0*x22*w->x3;
     phi[0] = 0;
-    phi[1] = x85;
+    phi[1] = x86;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;
-    dphi_dq[3] = x89;
+    dphi_dq[3] = x90;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
-    dphi_dqd[2] = x90;
-    dphi_dqd[3] = x91;
+    dphi_dqd[2] = x91;
+    dphi_dqd[3] = x92;
     dmom_dq[0] = 0;
-    dmom_dq[1] = x90;
+    dmom_dq[1] = x91;
     dmom_dq[2] = 0;
-    dmom_dq[3] = x91;
+    dmom_dq[3] = x92;
     return FMUGEN_OK;
 }
 
