@@ -20,6 +20,12 @@ the joint axis), the velocity product ``c_i = v_i x s_i xd_i`` and the bias forc
    ``qdd_i = (u_i - U_i . c_i) / D_i - (X^T U_i / D_i) . a_p`` instead, to shorten the chain of
    dependent operations from ``a_p`` to ``a_i``, costs 6 % more operations and measured no faster.)
 
+The bias force is taken in its classical form (:func:`bias_force`), which a regrouped link
+(``m = 0``) and an origin at rest shorten. At a leaf, whose ``I^A`` is its (sparse) body,
+``I^a c + U u / D = I^A c + U w / D`` with ``w = u - U . c``, and ``qdd = (w - U . X a_p) / D``.
+The passes run in joint frames slid along their axes (:mod:`fmugen.derive.slide`), the choice
+with the fewest operations.
+
 ``tau_i`` is the whole generalized force on coordinate ``i``: the input u, friction and ``J^T F``
 of the external forces. ``1 / D_i`` is recorded once per joint. The articulated inertias are
 general symmetric 6 x 6 matrices (21 entries, not a rigid body's 10), kept as three 3 x 3 blocks
