@@ -20,6 +20,12 @@ the joint axis), the velocity product ``c_i = v_i x s_i xd_i`` and the bias forc
    ``qdd_i = (u_i - U_i . c_i) / D_i - (X^T U_i / D_i) . a_p`` instead, to shorten the chain of
    dependent operations from ``a_p`` to ``a_i``, costs 6 % more operations and measured no faster.)
 
+The bias force is taken in its classical form (:func:`bias_force`), which a regrouped link
+(``m = 0``) and an origin at rest shorten. At a leaf, whose ``I^A`` is its (sparse) body,
+``I^a c + U u / D = I^A c + U w / D`` with ``w = u - U . c``, and ``qdd = (w - U . X a_p) / D``.
+The passes run in joint frames slid along their axes (:mod:`fmugen.derive.slide`), the choice
+with the fewest operations.
+
 ``tau_i`` is the whole generalized force on coordinate ``i``: the input u, friction and ``J^T F``
 of the external forces. ``1 / D_i`` is recorded once per joint. The articulated inertias are
 general symmetric 6 x 6 matrices (21 entries, not a rigid body's 10), kept as three 3 x 3 blocks
@@ -38,7 +44,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..model.geometry import PRODUCT_ROUND_OFF, snap
-from .spatial import Inertia, JointMap, Spatial, add, cross_force, sdot
+from .spatial import Inertia, JointMap, Spatial, add, cross, matvec, sdot
+from .slide import choices, on_tape, slid
 from .tape import Tape
 
 Block = list  # 3 x 3, a list of rows
@@ -164,14 +171,17 @@ def rotate(t: Tape, X: Articulated, R: sp.Matrix) -> Articulated:
 
 def translate(t: Tape, X: Articulated, p) -> Articulated:
     """``X`` about a point at ``-p`` (as :func:`fmugen.derive.spatial.translate`): with ``P = [p]x``,
-    ``W = P C``: ``A - B P - (B P)^T - W P``, ``B + W``, ``C``."""
+    ``W = P C``: ``A - B P - (B P)^T - W P``, ``B + W``, ``C`` (the diagonal of ``B P + (B P)^T`` as
+    ``B (2 P)``, one multiplication less where ``p`` is a number)."""
     if all(v == 0 for v in p):
         return X
     P = _skew(p)
     W = _record(t, _mul(P, X.C))
-    BP = _record(t, _mul(X.B, P))
+    BP = _mul(X.B, P)
+    BP2 = _mul(X.B, [[2 * x for x in row] for row in P])  # the diagonal's 2 (B P)_ii, 2 P folded
+    BP = [[BP2[i][j] if i == j else t(BP[i][j]) for j in range(3)] for i in range(3)]
     WP = _mul(W, P)
-    A = [[X.A[i][j] - BP[i][j] - BP[j][i] - WP[i][j] for j in range(3)] for i in range(3)]
+    A = [[X.A[i][j] - (BP[i][i] if i == j else BP[i][j] + BP[j][i]) - WP[i][j] for j in range(3)] for i in range(3)]
     return Articulated(_record(t, A, True), _record(t, [[X.B[i][j] + W[i][j] for j in range(3)] for i in range(3)]),
                        X.C)
 
@@ -203,6 +213,26 @@ def _scaled(v: Spatial, k) -> Spatial:
     return [x * k for x in v[0]], [x * k for x in v[1]]
 
 
+def bias_force(t: Tape, b: Inertia, v: Spatial) -> Spatial:
+    """``v x* I v`` in the classical form: ``(w x I_O w + h x (w x u), m w x u + w x (w x h))``.
+
+    Exact (Jacobi's identity, and ``u x m u = 0``), and without the terms that cancel in the
+    spatial form: a regrouped link has ``m = 0``, and ``w x u`` vanishes where the frame origin
+    stands still.
+    """
+    w, u = v
+    wu = t.vector(cross(w, u))
+    wh = t.vector(cross(w, b.h))
+    Iw = t.vector(matvec(b.matrix(), w))
+    return (t.vector(add(cross(w, Iw), cross(b.h, wu))),
+            t.vector([b.m * x + y for x, y in zip(wu, cross(w, wh))]))
+
+
+def _nonzero(X: "Articulated", columns: list[int]) -> int:
+    """How many entries of ``X`` in ``columns`` are not structurally zero."""
+    return sum(1 for r in range(6) for k in columns if X.entry(r, k) != 0)
+
+
 def _plus(t: Tape, a: Spatial, b: Spatial) -> Spatial:
     return t.vector(add(a[0], b[0])), t.vector(add(a[1], b[1]))
 
@@ -220,12 +250,25 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
     armature
         The rotor inertia added to each coordinate's pivot (n expressions, 0 where there is none).
     """
+    options = choices(tree.joints)  # joint frames slid along their axes: the shortest recursion
+    if len(options) > 1:
+        def cost(delta: list) -> tuple[int, int]:
+            trial = on_tape(tree, tree.t.copy())
+            ops = trial.t.operations(list(_recorded(trial, slid(trial, delta), tau, armature).qdd), True)
+            return ops["adds"] + ops["muls"], sum(1 for d in delta if d != 0)
+        options = [min(options, key=cost)]
+    return _recorded(tree, slid(tree, options[0]), tau, armature)
+
+
+def _recorded(tree, frames, tau, armature) -> ArticulatedBody:
+    """The three passes on ``tree``'s tape, in the joint frames of ``frames`` (:class:`Slid` or the tree)."""
     t, joints, n = tree.t, tree.joints, len(tree.joints)
-    S = [_scaled(tree.maps[i].axis, joints[i].multiplier) for i in range(n)]
-    c = [tuple(t.vector(x) for x in _scaled(tree.sdot[i], tree.xd[i])) for i in range(n)]
-    IA = [Articulated.rigid(b) for b in tree.bodies]
-    pA = [tuple(t.vector(x) for x in cross_force(tree.v[i], tree.h[i])) for i in range(n)]
-    U, Dinv, u, D = ([None] * n for _ in range(4))
+    maps = frames.maps
+    S = [_scaled(maps[i].axis, joints[i].multiplier) for i in range(n)]
+    c = [tuple(t.vector(x) for x in _scaled(frames.sdot[i], tree.xd[i])) for i in range(n)]
+    IA = [Articulated.rigid(b) for b in frames.bodies]
+    pA = [bias_force(t, frames.bodies[i], frames.v[i]) for i in range(n)]
+    U, Dinv, u, D, w = ([None] * n for _ in range(5))
     for i in tree.up:
         j, k = joints[i], joints[i].coordinate
         X = IA[i].recorded(t)
@@ -242,10 +285,17 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
             continue
         Ia = Articulated.from_entries(
             lambda r, s: sp.S.Zero if free and (r in axis or s in axis) else t(X.entry(r, s) - flat[r] * UD[s]))
-        b = Ia.times(t, c[i])
-        pa = t.vector([pA[i][0][r] + b[0][r] + UD[r] * u[i] for r in range(3)]), \
-            t.vector([pA[i][1][r] + b[1][r] + UD[r + 3] * u[i] for r in range(3)])
-        m = tree.maps[i]
+        support = [k for k, x in enumerate([*c[i][0], *c[i][1]]) if x != 0]
+        if _nonzero(X, support) + 1 < _nonzero(Ia, support):  # a leaf: I^A, the body, is sparser than I^a
+            # I^a c + U u / D = I^A c + U (u - U . c) / D, as U . c = S . I^A c
+            b = X.times(t, c[i])
+            w[i] = t(u[i] - sdot(S[i], b))
+            pa = _plus(t, _plus(t, pA[i], b), _scaled(([UD[r] for r in range(3)], UD[3:]), w[i]))
+        else:
+            b = Ia.times(t, c[i])
+            pa = t.vector([pA[i][0][r] + b[0][r] + UD[r] * u[i] for r in range(3)]), \
+                t.vector([pA[i][1][r] + b[1][r] + UD[r + 3] * u[i] for r in range(3)])
+        m = maps[i]
         IA[j.parent] = IA[j.parent] + carried_up(m, Ia)
         pA[j.parent] = _plus(t, pA[j.parent], m.force_up(pa))
     qdd = [sp.S.Zero] * n
@@ -253,8 +303,12 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
     base = ([sp.S.Zero] * 3, [-x for x in tree.gravity])
     for i in tree.down:
         j = joints[i]
-        w, v = tree.maps[i].motion_down(a[j.parent] if j.parent >= 0 else base)
-        ap = t.vector(add(w, c[i][0])), t.vector(add(v, c[i][1]))
+        wa, va = maps[i].motion_down(a[j.parent] if j.parent >= 0 else base)
+        if w[i] is not None and not any(k.parent == i for k in joints):  # a leaf: a' is not needed
+            x = t(Dinv[i] * (w[i] - sdot(U[i], (wa, va))))
+            qdd[j.coordinate] = x
+            continue
+        ap = t.vector(add(wa, c[i][0])), t.vector(add(va, c[i][1]))
         x = t(Dinv[i] * (u[i] - sdot(U[i], ap)))
         qdd[j.coordinate] = x
         a[i] = _plus(t, ap, _scaled(S[i], x))

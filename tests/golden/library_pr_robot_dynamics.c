@@ -33,15 +33,15 @@ int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w)
     const double x5 = -p[3]*p[1];
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x9 = p[0] + p[1];
-    const double x44 = (1.0/x8);
-    const double x46 = -x44*x5;
-    const double x47 = x46*x5;
+    const double x45 = (1.0/x8);
+    const double x47 = -x45*x5;
+    const double x48 = x47*x5;
     w->x5 = x5;
     w->x8 = x8;
     w->x9 = x9;
-    w->x44 = x44;
-    w->x46 = x46;
+    w->x45 = x45;
     w->x47 = x47;
+    w->x48 = x48;
     return FMUGEN_OK;
 }
 
@@ -68,11 +68,11 @@ int pr_robot_coriolis_matrix_prepared(const pr_robot_prepared *w, const pr_robot
     }
     const double x0 = fmugen_cos(q[1]);
     const double x22 = -qd[1]*w->x5;
-    const double x70 = 2*x22;
-    const double x72 = x0*x70;
-    const double x73 = -1.0/2.0*x72;
+    const double x71 = 2*x22;
+    const double x73 = x0*x71;
+    const double x74 = -1.0/2.0*x73;
     S[0] = 0;
-    S[1] = x73;
+    S[1] = x74;
     S[2] = 0;
     S[3] = 0;
     return FMUGEN_OK;
@@ -85,9 +85,9 @@ int pr_robot_coriolis_prepared(const pr_robot_prepared *w, const pr_robot_real *
         return FMUGEN_ERR_NULL;
     }
     const double x0 = fmugen_cos(q[1]);
-    const double x76 = (qd[1]*qd[1]);
-    const double x82 = -w->x5*x76;
-    const double x89 = x0*x82;
+    const double x77 = (qd[1]*qd[1]);
+    const double x83 = -w->x5*x77;
+    const double x89 = x0*x83;
     c[0] = -x89;
     c[1] = 0;
     return FMUGEN_OK;
@@ -123,15 +123,15 @@ int pr_robot_inverse_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x74 = -qdd[0]*x1;
-    const double x76 = (qd[1]*qd[1]);
-    const double x77 = qdd[0]*w->x9;
-    const double x81 = -qdd[1]*w->x5;
-    const double x82 = -w->x5*x76;
-    const double x84 = x0*x82 + x1*x81;
-    const double x85 = -x84 + x77;
-    const double x87 = qdd[1]*w->x8 - w->x5*x74;
-    tau[0] = x85;
+    const double x75 = -qdd[0]*x1;
+    const double x77 = (qd[1]*qd[1]);
+    const double x78 = qdd[0]*w->x9;
+    const double x82 = -qdd[1]*w->x5;
+    const double x83 = -w->x5*x77;
+    const double x85 = x0*x83 + x1*x82;
+    const double x86 = -x85 + x78;
+    const double x87 = qdd[1]*w->x8 - w->x5*x75;
+    tau[0] = x86;
     tau[1] = x87;
     return FMUGEN_OK;
 }
@@ -148,25 +148,25 @@ int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     const double x22 = -qd[1]*w->x5;
     const double x29 = -qd[0]*x0;
     const double x40 = qd[1]*x29;
-    const double x42 = -x22*x29;
-    const double x43 = qd[1]*x22;
-    const double x45 = u[1] - x42;
-    const double x48 = x40*w->x47;
-    const double x50 = x45*w->x46 + x48;
-    const double x51 = x15*w->x47;
-    const double x55 = x0*x43 + x1*x50;
-    const double x57 = x51 + w->x9;
-    const double x58 = (1.0/x57);
-    const double x59 = u[0] + x55;
-    const double x61 = x58*x59;
-    const double x62 = -x1*x61;
-    const double x64 = x40 + x62;
-    const double x66 = (w->x5*x64 + x45)*w->x44;
-    if (!(x57 > 0.0) || !isfinite(x57) || !(w->x8 > 0.0) || !isfinite(w->x8)) {
+    const double x43 = x40*w->x5;
+    const double x44 = qd[1]*x22;
+    const double x46 = u[1] - x43;
+    const double x49 = x40*w->x48;
+    const double x51 = x46*w->x47 + x49;
+    const double x52 = x15*w->x48;
+    const double x56 = x0*x44 + x1*x51;
+    const double x58 = x52 + w->x9;
+    const double x59 = (1.0/x58);
+    const double x60 = u[0] + x56;
+    const double x62 = x59*x60;
+    const double x63 = -x1*x62;
+    const double x65 = x40 + x63;
+    const double x67 = (w->x5*x65 + x46)*w->x45;
+    if (!(x58 > 0.0) || !isfinite(x58) || !(w->x8 > 0.0) || !isfinite(w->x8)) {
         return FMUGEN_ERR_NOT_PD;
     }
-    qdd[0] = x61;
-    qdd[1] = x66;
+    qdd[0] = x62;
+    qdd[1] = x67;
     return FMUGEN_OK;
 }
 
@@ -196,20 +196,20 @@ int pr_robot_inverse_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x22 = -qd[1]*w->x5;
-    const double x70 = 2*x22;
-    const double x72 = x0*x70;
-    const double x75 = -qdd[0]*x0;
-    const double x76 = (qd[1]*qd[1]);
-    const double x81 = -qdd[1]*w->x5;
-    const double x82 = -w->x5*x76;
-    const double x83 = x0*x81 - x1*x82;
-    const double x91 = -w->x5*x75;
+    const double x71 = 2*x22;
+    const double x73 = x0*x71;
+    const double x76 = -qdd[0]*x0;
+    const double x77 = (qd[1]*qd[1]);
+    const double x82 = -qdd[1]*w->x5;
+    const double x83 = -w->x5*x77;
+    const double x84 = x0*x82 - x1*x83;
+    const double x91 = -w->x5*x76;
     dtau_dq[0] = 0;
-    dtau_dq[1] = -x83;
+    dtau_dq[1] = -x84;
     dtau_dq[2] = 0;
     dtau_dq[3] = x91;
     dtau_dqd[0] = 0;
-    dtau_dqd[1] = -x72;
+    dtau_dqd[1] = -x73;
     dtau_dqd[2] = 0;
     dtau_dqd[3] = 0;
     return FMUGEN_OK;
@@ -225,9 +225,9 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x13 = -x1*w->x5;
-    const double x76 = (qd[1]*qd[1]);
-    const double x82 = -w->x5*x76;
-    const double x89 = x0*x82;
+    const double x77 = (qd[1]*qd[1]);
+    const double x83 = -w->x5*x77;
+    const double x89 = x0*x83;
     const double d0 = (w->x9);
     const double L0_0 = sqrt(d0);
     const double r0 = 1.0/L0_0;
@@ -249,18 +249,18 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
     const double x22 = -qd[1]*w->x5;
-    const double x70 = 2*x22;
-    const double x72 = x0*x70;
-    const double x75 = -qdd[0]*x0;
-    const double x81 = -qdd[1]*w->x5;
-    const double x83 = x0*x81 - x1*x82;
-    const double x91 = -w->x5*x75;
+    const double x71 = 2*x22;
+    const double x73 = x0*x71;
+    const double x76 = -qdd[0]*x0;
+    const double x82 = -qdd[1]*w->x5;
+    const double x84 = x0*x82 - x1*x83;
+    const double x91 = -w->x5*x76;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
-        const double z0 = ((x83))*r0;
+        const double z0 = ((x84))*r0;
         const double z1 = ((-x91) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
@@ -272,7 +272,7 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
         dqdd_dqd[0] = 0.0;
     }
     {
-        const double z0 = ((x72))*r0;
+        const double z0 = ((x73))*r0;
         const double z1 = (-(L1_0*z0))*r1;
         const double w1 = (z1)*r1;
         dqdd_dqd[3] = w1;
@@ -311,8 +311,8 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
     const double x29 = -qd[0]*x0;
     const double x30 = qd[0]*w->x9;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
-    const double x68 = x29*w->x5;
-    const double x90 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x68;
+    const double x69 = x29*w->x5;
+    const double x90 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x69;
     const double x92 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
     const double x93 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
     dT_dq[0] = 0;
