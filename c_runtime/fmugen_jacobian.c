@@ -22,8 +22,6 @@
 
 #if FMUGEN_DERIVATIVES
 
-typedef fmugen_jacobian_blocks jacobian_blocks;
-
 /* vr in [first, first + count) */
 static int in_range(unsigned int vr, long first, long count)
 {
@@ -81,10 +79,10 @@ static int references_ok(const fmugen_instance *inst, const char *func,
 
 /* The blocks at the instance's states, inputs and parameters: the cached ones if
  * those are the same (bit for bit), else computed and kept. */
-static fmugen_status current_blocks(fmugen_instance *inst, const jacobian_blocks **out)
+static fmugen_status current_blocks(fmugen_instance *inst, const fmugen_jacobian_blocks **out)
 {
     fmugen_jacobian_cache *cache = &inst->jacobian;
-    jacobian_blocks *b = &cache->blocks;
+    fmugen_jacobian_blocks *b = &cache->blocks;
     const fmugen_prepared *w = &inst->prepared;
     const double *q = &inst->r[FMUGEN_SLOT_Q];
     const double *qd = &inst->r[FMUGEN_SLOT_QD];
@@ -119,7 +117,7 @@ static fmugen_status current_blocks(fmugen_instance *inst, const jacobian_blocks
 }
 
 /* d unknown / d known (both checked). */
-static double entry(const jacobian_blocks *b, unsigned int unknown, unsigned int known)
+static double entry(const fmugen_jacobian_blocks *b, unsigned int unknown, unsigned int known)
 {
     int kq = -1, kqd = -1, ku = -1; /* which known: index in q, qd or the inputs */
     int k;
@@ -164,7 +162,7 @@ fmugen_status fmugen_partial_derivatives(fmugen_instance *inst, const char *func
                                          const unsigned int known[], size_t nk,
                                          const double seed[], double sensitivity[])
 {
-    const jacobian_blocks *b;
+    const fmugen_jacobian_blocks *b;
     fmugen_status status;
     size_t i, j;
     size_t nseed = adjoint ? nu : nk, nsens = adjoint ? nk : nu;

@@ -22,7 +22,7 @@ from .config import CConfig
 from .functions import ARG, Function, declarations, entry_lines, parameter_argument, printer_slots
 from .prepared import Prepared
 from .printer import CPrinter
-from .solve import add_ops, factor_lines, substitute_lines
+from .solve import add_ops, solve_lines, substitute_lines
 
 
 def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
@@ -76,11 +76,9 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
     first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
     first_order = tape.closure(first)
     body = entry_lines(tape, first_order, fd_printer)
-    lines, solve_ops = factor_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), config)
-    body += lines
-    lines, ops = substitute_lines(n, lambda i: fd_printer.doprint(rhs[i]), lambda i: f"qdd[{i}]", config)
+    lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), lambda i: fd_printer.doprint(rhs[i]),
+                                   lambda i: f"qdd[{i}]", config)
     body += lines + ["(void)qdd; /* not every model's tangents depend on the accelerations */"]
-    solve_ops = add_ops(solve_ops, ops)
     tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
     seen = set(first_order)
     later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]

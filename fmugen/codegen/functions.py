@@ -21,7 +21,7 @@ from ..errors import DerivationError
 from .config import CConfig
 from .prepared import ARG, Prepared, parameter_slots
 from .printer import CPrinter
-from .solve import add_ops, factor_lines, substitute_lines
+from .solve import add_ops, solve_lines
 
 
 def uses_articulated_body(dyn: Dynamics, config: CConfig) -> bool:
@@ -241,16 +241,14 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
             if lhs in mirror:
                 body.append(f"{mirror[lhs]} = {lhs};")
         ops = tape.operations([e for _, e in picked], prepared is not None)
-        local, tail = (), ()
         if fn == "forward_dynamics" and not articulated:
-            lines, solve_ops = factor_lines(n, lambda i, j: pr.doprint(M[j, i]), config)
+            lines, solve_ops = solve_lines(n, lambda i, j: pr.doprint(M[j, i]), lambda i: pr.doprint(rhs[i]),
+                                           lambda i: f"qdd[{i}]", config)
             body += lines
-            lines, more = substitute_lines(n, lambda i: pr.doprint(rhs[i]), lambda i: f"qdd[{i}]", config)
-            body += lines
-            ops = {**add_ops(ops, solve_ops, more), "parameter_ops": ops["parameter_ops"]}
+            ops = {**add_ops(ops, solve_ops), "parameter_ops": ops["parameter_ops"]}
         args = parameter_argument(args, prepared)
         pointers = tuple(a for a in args if a not in ("p", ARG) or params)
         unused = tuple(a for a in args if a not in pointers)
         functions.append(Function(fn, doc, declarations(f"{name}_real", args, outs), pointers, tuple(body), ops,
-                                  unused, tail, local, prepared is not None))
+                                  unused, prepared=prepared is not None))
     return functions

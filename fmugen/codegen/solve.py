@@ -92,9 +92,18 @@ def substitute_lines(n: int, rhs: Callable[[int], str | None], out: Callable[[in
     return lines + ["}"], ops
 
 
+def solve_lines(n: int, matrix: Callable[[int, int], str], rhs: Callable[[int], str], out: Callable[[int], str],
+                config: CConfig) -> tuple[list[str], dict[str, int]]:
+    """``x = M^-1 b``: :func:`factor_lines` of M (``matrix(i, j)``, j <= i, its lower triangle)
+    and one :func:`substitute_lines` of b, with their operation counts added."""
+    lines, ops = factor_lines(n, matrix, config)
+    more, solve_ops = substitute_lines(n, rhs, out, config)
+    return lines + more, add_ops(ops, solve_ops)
+
+
 def add_ops(*counts: dict[str, int]) -> dict[str, int]:
     """The sum of operation counts (keys of the first)."""
     return {k: sum(c.get(k, 0) for c in counts) for k in counts[0]}
 
 
-__all__ = ["add_ops", "factor_lines", "substitute_lines"]
+__all__ = ["add_ops", "factor_lines", "solve_lines", "substitute_lines"]
