@@ -4,25 +4,28 @@ Input: the joints, maps, bodies and velocities of a kinematic tree on a tape (th
 :mod:`fmugen.derive.recursions`) and the generalized forces. Output: :class:`ArticulatedBody`,
 ``qdd`` and the pivots ``D`` as tape expressions.
 
-Featherstone's three passes (RBDA, table 7.1), per joint ``i`` with parent ``p``, the motion
+Featherstone's three passes (RBDA, table 7.1), per joint ``i`` with parent ``p`` and the motion
 ``S_i = n_i s_i`` of the joint per unit of its coordinate's velocity (``n_i`` the multiplier, ``s_i``
-the joint axis), the velocity product ``c_i = v_i x s_i xd_i`` and the bias force
-``p_i = v_i x* I_i v_i``:
+the joint axis), with the velocity products and gravity moved into the bias forces:
 
-1. the velocities, as the other recursions have them (shared entries);
-2. tip to base: ``I^A_i = I_i + sum X^T I^a_j X``, ``p^A_i = p_i + sum X^T p^a_j`` over the children,
+1. the velocities, as the other recursions have them (shared entries), and the body forces
+   ``f_i`` of Newton-Euler at ``qdd = 0`` with gravity (:mod:`fmugen.derive.newton_euler`);
+2. tip to base: ``I^A_i = I_i + sum X^T I^a_j X``, ``p^A_i = f_i + sum X^T p^a_j`` over the children,
    ``U_i = I^A_i S_i``, ``D_i = S_i . U_i + r_i`` with the rotor inertia ``r_i = G^2 J_m`` (the
    armature: fmugen's M adds ``r_i`` to its diagonal only, which is exactly a term added to the
    pivot), ``u_i = tau_i - S_i . p^A_i``, and to the parent ``I^a_i = I^A_i - U_i U_i^T / D_i`` and
-   ``p^a_i = p^A_i + I^a_i c_i + U_i u_i / D_i``;
-3. base to tip, from the base acceleration ``-g``: ``a'_i = X a_p + c_i``,
-   ``qdd_i = (u_i - U_i . a'_i) / D_i``, ``a_i = a'_i + S_i qdd_i``. (Evaluating
-   ``qdd_i = (u_i - U_i . c_i) / D_i - (X^T U_i / D_i) . a_p`` instead, to shorten the chain of
-   dependent operations from ``a_p`` to ``a_i``, costs 6 % more operations and measured no faster.)
+   ``p^a_i = p^A_i + U_i u_i / D_i``;
+3. base to tip, from rest: ``a'_i = X a_p``, ``qdd_i = (u_i - U_i . a'_i) / D_i``,
+   ``a_i = a'_i + S_i qdd_i``.
 
-The bias force is taken in its classical form (:func:`bias_force`), which a regrouped link
-(``m = 0``) and an origin at rest shorten. At a leaf, whose ``I^A`` is its (sparse) body,
-``I^a c + U u / D = I^A c + U w / D`` with ``w = u - U . c``, and ``qdd = (w - U . X a_p) / D``.
+This is the algorithm of the table for the accelerations' parts that ``qdd`` adds, ``a_i - a0_i``
+with ``a0_i`` those at ``qdd = 0``: the body forces are ``f_i + I_i (a_i - a0_i)``, and the parts
+start from zero at the base and gain ``X`` and ``S_i qdd_i`` across each joint, without the
+velocity products ``c_i = v_i x S_i qd_i``, which stay in ``a0_i``. Against the table's bias
+``v x* I v`` and its terms ``I^a_i c_i`` this costs 7 to 10 % fewer operations on the arms (UR5
+1204 -> 1083, Panda 1386 -> 1265 with symbolic parameters): the Newton-Euler forces are short on
+regrouped links (``m = 0``) and the base's gravity no longer rides along the third pass. Of the two
+forms of the body forces, the one that makes the recursion shorter is kept.
 The passes run in joint frames slid along their axes (:mod:`fmugen.derive.slide`), the choice
 with the fewest operations.
 
@@ -44,7 +47,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..model.geometry import PRODUCT_ROUND_OFF, snap
-from .spatial import Inertia, JointMap, Spatial, add, cross, matvec, sdot
+from .newton_euler import accelerations, body_forces, cheaper
+from .spatial import Inertia, JointMap, Spatial, add, sdot
 from .slide import choices, on_tape, slid
 from .tape import Tape
 
@@ -213,26 +217,6 @@ def _scaled(v: Spatial, k) -> Spatial:
     return [x * k for x in v[0]], [x * k for x in v[1]]
 
 
-def bias_force(t: Tape, b: Inertia, v: Spatial) -> Spatial:
-    """``v x* I v`` in the classical form: ``(w x I_O w + h x (w x u), m w x u + w x (w x h))``.
-
-    Exact (Jacobi's identity, and ``u x m u = 0``), and without the terms that cancel in the
-    spatial form: a regrouped link has ``m = 0``, and ``w x u`` vanishes where the frame origin
-    stands still.
-    """
-    w, u = v
-    wu = t.vector(cross(w, u))
-    wh = t.vector(cross(w, b.h))
-    Iw = t.vector(matvec(b.matrix(), w))
-    return (t.vector(add(cross(w, Iw), cross(b.h, wu))),
-            t.vector([b.m * x + y for x, y in zip(wu, cross(w, wh))]))
-
-
-def _nonzero(X: "Articulated", columns: list[int]) -> int:
-    """How many entries of ``X`` in ``columns`` are not structurally zero."""
-    return sum(1 for r in range(6) for k in columns if X.entry(r, k) != 0)
-
-
 def _plus(t: Tape, a: Spatial, b: Spatial) -> Spatial:
     return t.vector(add(a[0], b[0])), t.vector(add(a[1], b[1]))
 
@@ -261,14 +245,22 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
 
 
 def _recorded(tree, frames, tau, armature) -> ArticulatedBody:
-    """The three passes on ``tree``'s tape, in the joint frames of ``frames`` (:class:`Slid` or the tree)."""
+    """The three passes on ``tree``'s tape, in the joint frames of ``frames`` (:class:`Slid` or the tree);
+    of the two forms of the bias forces, the one with the shorter recursion."""
+    t = tree.t
+    a0 = accelerations(t, tree.joints, tree.down, frames, tree.xd, None, tree.gravity)
+    passes = [_passes(tree, frames, f, tau, armature) for f in body_forces(t, frames, a0)]
+    return cheaper(t, passes, lambda aba: list(aba.qdd), tree.values is None)
+
+
+def _passes(tree, frames, f, tau, armature) -> ArticulatedBody:
+    """The inward and outward passes with the bias forces ``f`` (Newton-Euler's at ``qdd = 0``)."""
     t, joints, n = tree.t, tree.joints, len(tree.joints)
     maps = frames.maps
     S = [_scaled(maps[i].axis, joints[i].multiplier) for i in range(n)]
-    c = [tuple(t.vector(x) for x in _scaled(frames.sdot[i], tree.xd[i])) for i in range(n)]
     IA = [Articulated.rigid(b) for b in frames.bodies]
-    pA = [bias_force(t, frames.bodies[i], frames.v[i]) for i in range(n)]
-    U, Dinv, u, D, w = ([None] * n for _ in range(5))
+    pA = list(f)
+    U, Dinv, u, D = ([None] * n for _ in range(4))
     for i in tree.up:
         j, k = joints[i], joints[i].coordinate
         X = IA[i].recorded(t)
@@ -276,42 +268,30 @@ def _recorded(tree, frames, tau, armature) -> ArticulatedBody:
         D[i] = t(sdot(S[i], U[i]) + armature[k])
         Dinv[i] = t(1 / D[i])
         u[i] = t(tau[k] - sdot(S[i], pA[i]))
+        if j.parent < 0:
+            continue
         flat = [*U[i][0], *U[i][1]]
         axis = [r for r in range(6) if [*S[i][0], *S[i][1]][r] != 0]
         free = armature[k] == 0 and len(axis) == 1  # then I^a S = 0: the axis row and column vanish
         # without a rotor, U_axis / D = 1 / n exactly (D = n U_axis)
         UD = [1 / j.multiplier if free and r in axis else t(x * Dinv[i]) for r, x in enumerate(flat)]
-        if j.parent < 0:
-            continue
         Ia = Articulated.from_entries(
             lambda r, s: sp.S.Zero if free and (r in axis or s in axis) else t(X.entry(r, s) - flat[r] * UD[s]))
-        support = [k for k, x in enumerate([*c[i][0], *c[i][1]]) if x != 0]
-        if _nonzero(X, support) + 1 < _nonzero(Ia, support):  # a leaf: I^A, the body, is sparser than I^a
-            # I^a c + U u / D = I^A c + U (u - U . c) / D, as U . c = S . I^A c
-            b = X.times(t, c[i])
-            w[i] = t(u[i] - sdot(S[i], b))
-            pa = _plus(t, _plus(t, pA[i], b), _scaled(([UD[r] for r in range(3)], UD[3:]), w[i]))
-        else:
-            b = Ia.times(t, c[i])
-            pa = t.vector([pA[i][0][r] + b[0][r] + UD[r] * u[i] for r in range(3)]), \
-                t.vector([pA[i][1][r] + b[1][r] + UD[r + 3] * u[i] for r in range(3)])
+        pa = t.vector([pA[i][0][r] + UD[r] * u[i] for r in range(3)]), \
+            t.vector([pA[i][1][r] + UD[r + 3] * u[i] for r in range(3)])
         m = maps[i]
         IA[j.parent] = IA[j.parent] + carried_up(m, Ia)
         pA[j.parent] = _plus(t, pA[j.parent], m.force_up(pa))
     qdd = [sp.S.Zero] * n
     a: list = [None] * n
-    base = ([sp.S.Zero] * 3, [-x for x in tree.gravity])
+    rest = ([sp.S.Zero] * 3, [sp.S.Zero] * 3)
     for i in tree.down:
         j = joints[i]
-        wa, va = maps[i].motion_down(a[j.parent] if j.parent >= 0 else base)
-        if w[i] is not None and not any(k.parent == i for k in joints):  # a leaf: a' is not needed
-            x = t(Dinv[i] * (w[i] - sdot(U[i], (wa, va))))
-            qdd[j.coordinate] = x
-            continue
-        ap = t.vector(add(wa, c[i][0])), t.vector(add(va, c[i][1]))
+        ap = maps[i].motion_down(a[j.parent]) if j.parent >= 0 else rest
         x = t(Dinv[i] * (u[i] - sdot(U[i], ap)))
         qdd[j.coordinate] = x
-        a[i] = _plus(t, ap, _scaled(S[i], x))
+        if any(k.parent == i for k in joints):
+            a[i] = _plus(t, ap, _scaled(S[i], x))
     pivots = [sp.S.Zero] * n
     for i in range(n):
         pivots[joints[i].coordinate] = D[i]

@@ -48,8 +48,9 @@ from ..errors import DerivationError
 from ..model import Body, Frame, Model, acceleration_symbols
 from .articulated import articulated_body, force_input_symbols, representable
 from .joints import joint_tree, snapped
+from .newton_euler import accelerations, body_forces, cheaper
 from .regroup import regroup
-from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot, spin
+from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot
 from .tape import DeferredOutputs, KinematicFrame, Program, Tape
 
 
@@ -189,42 +190,13 @@ class _Tree:
         return out, t(U)
 
     def newton_euler(self, with_qdd: bool, with_gravity: bool) -> list:
-        """Generalized forces per joint by Newton-Euler (gravity as a base acceleration).
-
-        The accelerations are the classical ones: the angular acceleration ``alpha`` and the
-        acceleration ``a`` of the joint frame's origin, ``a_i = a_p + alpha_p x r + w_p x (w_p x r)``
-        carried across the joint (plus ``x (w x (w x z)) + 2 xd w x z + xdd z`` for a prismatic
-        one), so the velocities of the origins are not needed; the body forces are
-        :meth:`~fmugen.derive.spatial.Inertia.wrench`.
-        """
-        t, n = self.t, len(self.joints)
-        alpha: list = [list(ZERO3)] * n
-        acc: list = [list(ZERO3)] * n
-        U: list = [None] * n
-        base = [-x for x in self.gravity] if with_gravity else list(ZERO3)
-        for i in self.down:
-            p, m = self.joints[i].parent, self.maps[i]
-            a_p = acc[p] if p >= 0 else base
-            if p >= 0 and any(x != 0 for x in m.r):  # the parent's point at r
-                a_p = [a + sum(U[p][k][c] * m.r[c] for c in range(3)) for k, a in enumerate(a_p)]
-            w = m.rotate_down(alpha[p] if p >= 0 else list(ZERO3))
-            u = m.rotate_down(t.vector(a_p))
-            wz, uz = self.sdot[i]  # w_i x z (revolute), (0, w_i x z) (prismatic)
-            w = add(w, [x * self.xd[i] for x in wz])
-            if not m.revolute:  # the origin at x z, sliding
-                u = add(u, [a + m.x * y + 2 * self.xd[i] * x
-                            for a, x, y in zip(cross(w, [0, 0, m.x]), uz, cross(self.v[i][0], uz))])
-            if with_qdd:
-                s = m.axis
-                w, u = add(w, [x * self.xdd[i] for x in s[0]]), add(u, [x * self.xdd[i] for x in s[1]])
-            alpha[i], acc[i] = t.vector(w), t.vector(u)
-            U[i] = spin(t, alpha[i], self.v[i][0])
+        """Generalized forces per joint by Newton-Euler (gravity as a base acceleration): the
+        accelerations and body forces of :mod:`fmugen.derive.newton_euler`, carried up the tree."""
+        t = self.t
+        a = accelerations(t, self.joints, self.down, self, self.xd, self.xdd if with_qdd else None,
+                          self.gravity if with_gravity else None)
         # both forms of the body moments (Inertia.wrench), the one with fewer operations kept
-        candidates = [self._forces_up([b.wrench(t, acc[i], U[i], (alpha[i], self.v[i][0]) if euler else None)
-                                       for i, b in enumerate(self.bodies)]) for euler in (False, True)]
-        prepared = self.values is None  # symbolic: the parameter-only entries are prepared once
-        return min(candidates, key=lambda tau: sum(v for k, v in t.operations(tau, prepared).items()
-                                                   if k in ("adds", "muls")))
+        return cheaper(t, [self._forces_up(f) for f in body_forces(t, self, a)], list, self.values is None)
 
     def _forces_up(self, f: list) -> list:
         """The generalized forces of the body forces ``f`` and those carried from their subtrees."""

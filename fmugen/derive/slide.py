@@ -121,7 +121,7 @@ def on_tape(tree, t):
     """A copy of ``tree`` that records on ``t`` (a copy of its tape), to try a choice of slides."""
     return SimpleNamespace(t=t, joints=tree.joints, maps=[JointMap(t, j, tree.q[j.coordinate]) for j in tree.joints],
                            bodies=tree.bodies, v=tree.v, sdot=tree.sdot, xd=tree.xd, q=tree.q, up=tree.up,
-                           down=tree.down, gravity=tree.gravity)
+                           down=tree.down, gravity=tree.gravity, values=tree.values)
 
 
 def slid(tree, delta: list):
