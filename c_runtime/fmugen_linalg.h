@@ -29,9 +29,11 @@
 
 /* sin and cos in double without a call: x = k pi/2 + r, r in [-pi/4, pi/4], by Cody-Waite
  * reduction with fdlibm's 33-bit parts of pi/2 (exact products for |k| < 2^20), then fdlibm's
- * kernels (__kernel_sin, __kernel_cos: degree 13 and 14) and the quadrant k mod 4 picked without
- * a branch. At most 2.4 ulp from the exact value for |x| <= FMUGEN_TRIG_MAX (libm's sin and cos
- * beyond it, and for inf and NaN). The reduction is straight-line code, the same in
+ * kernel for sin r (__kernel_sin, degree 13) and cos r = sqrt((1 - sin r)(1 + sin r)), which is
+ * positive on that interval and, with 1 - sin^2 r >= 1/2 there, as accurate as the kernel for
+ * cos r (degree 14) that it replaces, in 4 operations instead of 18; the quadrant k mod 4 picked
+ * without a branch. At most 2.4 ulp from the exact value for |x| <= FMUGEN_TRIG_MAX (libm's sin
+ * and cos beyond it, and for inf and NaN). The reduction is straight-line code, the same in
  * fmugen_sin and fmugen_cos, so a compiler computes it once for both of one angle; libm's
  * sincos costs about twice as much (bench/runtime). Float code calls sinf and cosf. */
 #define FMUGEN_TRIG_MAX 1e5
@@ -44,16 +46,13 @@ static inline int fmugen_trig_reduce(double x, double *v)
     static const double S1 = -1.66666666666666324348e-01, S2 = 8.33333333332248946124e-03,
                         S3 = -1.98412698298579493134e-04, S4 = 2.75573137070700676789e-06,
                         S5 = -2.50507602534068634195e-08, S6 = 1.58969099521155010221e-10;
-    static const double C1 = 4.16666666666666019037e-02, C2 = -1.38888888888741095749e-03,
-                        C3 = 2.48015872894767294178e-05, C4 = -2.75573143513906633035e-07,
-                        C5 = 2.08757232129817482790e-09, C6 = -1.13596475577881948265e-11;
     const double y = fabs(x) <= FMUGEN_TRIG_MAX ? x : 0.0; /* the caller uses libm otherwise */
     const double k = (y * invpio2 + toint) - toint;
     const double r = ((y - k * pio2_1) - k * pio2_2) - k * pio2_2t;
-    const double z = r * r, hz = 0.5 * z, w = 1.0 - hz;
+    const double z = r * r;
 
     v[0] = r + z * r * (S1 + z * (S2 + z * (S3 + z * (S4 + z * (S5 + z * S6)))));
-    v[1] = w + (((1.0 - w) - hz) + z * z * (C1 + z * (C2 + z * (C3 + z * (C4 + z * (C5 + z * C6))))));
+    v[1] = sqrt((1.0 - v[0]) * (1.0 + v[0]));
     return (int)k;
 }
 

@@ -50,7 +50,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
                         unused, (), tuple(local), hoisted)
 
     def function(name, doc, args, outs, picked, body_pr):
-        body = entry_lines(tape, tape.closure([e for _, e in picked]), body_pr)
+        body = entry_lines(tape, tape.closure([e for _, e in picked]), body_pr, [e for _, e in picked])
         body += [f"{lhs} = {body_pr.doprint(e)};" for lhs, e in picked]
         return make(name, doc, args, outs, body, tape.operations([e for _, e in picked], hoisted))
 
@@ -75,7 +75,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
     M = out["M"]
     first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
     first_order = tape.closure(first)
-    body = entry_lines(tape, first_order, fd_printer)
+    body = entry_lines(tape, first_order, fd_printer, first)
     lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), lambda i: fd_printer.doprint(rhs[i]),
                                    lambda i: f"qdd[{i}]", config)
     body += lines + ["(void)qdd; /* not every model's tangents depend on the accelerations */"]
@@ -83,7 +83,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
     seen = set(first_order)
     later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]
     body.append("/* the tangents of inverse dynamics at these accelerations */")
-    body += [fd_printer.entry(tape, i) for i in later if not fd_printer.skips(tape, i)]
+    body += entry_lines(tape, later, fd_printer, tangents + list(J.dQe_dF))
 
     def column(name, cols, c, value):
         """Solve for column c of the n x cols row-major output ``name`` (value(k): its entry

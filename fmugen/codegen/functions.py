@@ -21,6 +21,7 @@ from ..errors import DerivationError
 from .config import CConfig
 from .prepared import ARG, Prepared, parameter_slots
 from .printer import CPrinter
+from .schedule import output_positions, schedule
 from .solve import add_ops, solve_lines
 
 
@@ -102,11 +103,13 @@ def declarations(real: str, args: tuple[str, ...], outputs: tuple[str, ...]) -> 
     return tuple(one(a) for a in args)
 
 
-def entry_lines(tape, order: list[int], printer: CPrinter) -> list[str]:
+def entry_lines(tape, order: list[int], printer: CPrinter, reads=()) -> list[str]:
     """The declarations of tape entries ``order``: the parameter-only ones first (none when
-    ``printer`` reads them from the prepared parameters), then the others in tape order."""
+    ``printer`` reads them from the prepared parameters), then the others in the order of
+    :func:`~fmugen.codegen.schedule.schedule` (``reads``: the expressions printed after them)."""
     fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0]) and not printer.skips(tape, i)]
-    rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
+    rest = schedule(tape, [i for i in order if not tape.is_parameter_only(tape.entries[i][0])],
+                    output_positions(tape, reads))
     body = [printer.entry(tape, i) for i in fixed]
     if fixed and rest:
         body.append("/* from here on, terms that depend on the state */")
@@ -147,8 +150,8 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
 
     Each function evaluates only the tape entries its outputs need, then the outputs: first the
     entries that depend on the parameters only (a fixed-parameter derivation has folded them
-    into numbers; with ``prepared`` they are read from ``w`` instead), then the others in tape
-    order.
+    into numbers; with ``prepared`` they are read from ``w`` instead), then the others in the
+    order of :func:`~fmugen.codegen.schedule.schedule`.
     """
     name, n = dyn.name, dyn.dof
     params = dyn.parameters
@@ -230,10 +233,10 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
             continue  # not asked for (the FMU's C): not printed at all
         picked = [(lhs, e) for f, lhs, e in outputs if f == fn]
         pr = fd_printer if fn == "forward_dynamics" else printer
-        # parameter-only entries first (they depend on nothing else), then the rest in tape order
+        # parameter-only entries first (they depend on nothing else), then the rest as scheduled
         checked = pivot_checks(dyn, pr) if fn == "forward_dynamics" and articulated else ([], [])
         order = tape.closure([e for _, e in picked] + checked[0])
-        body = entry_lines(tape, order, pr) + checked[1]
+        body = entry_lines(tape, order, pr, [e for _, e in picked] + checked[0]) + checked[1]
         for lhs, e in picked:
             if lhs is None:
                 continue

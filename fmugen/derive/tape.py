@@ -131,6 +131,10 @@ class Tape:
         """The index of entry ``sym`` in :attr:`entries`."""
         return self._position[sym]
 
+    def dependencies(self, i: int) -> tuple[int, ...]:
+        """The positions of the entries that entry ``i`` reads directly."""
+        return self._deps[i]
+
     def is_parameter_only(self, sym: sp.Symbol) -> bool:
         """Whether a tape symbol depends on the parameters only (not on q, qd, ...)."""
         return isinstance(sym, TapeSymbol) and sym not in self._varying

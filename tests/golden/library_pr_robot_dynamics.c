@@ -34,14 +34,14 @@ int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w)
     const double x8 = p[4] + p[1]*(p[3]*p[3]);
     const double x9 = p[0] + p[1];
     const double x45 = (1.0/x8);
-    const double x47 = -x45*x5;
-    const double x48 = x47*x5;
+    const double x46 = -x45*x5;
+    const double x47 = x46*x5;
     w->x5 = x5;
     w->x8 = x8;
     w->x9 = x9;
     w->x45 = x45;
+    w->x46 = x46;
     w->x47 = x47;
-    w->x48 = x48;
     return FMUGEN_OK;
 }
 
@@ -68,11 +68,11 @@ int pr_robot_coriolis_matrix_prepared(const pr_robot_prepared *w, const pr_robot
     }
     const double x0 = fmugen_cos(q[1]);
     const double x22 = -qd[1]*w->x5;
-    const double x71 = 2*x22;
-    const double x73 = x0*x71;
-    const double x74 = -1.0/2.0*x73;
+    const double x65 = 2*x22;
+    const double x67 = x0*x65;
+    const double x68 = -1.0/2.0*x67;
     S[0] = 0;
-    S[1] = x74;
+    S[1] = x68;
     S[2] = 0;
     S[3] = 0;
     return FMUGEN_OK;
@@ -85,10 +85,10 @@ int pr_robot_coriolis_prepared(const pr_robot_prepared *w, const pr_robot_real *
         return FMUGEN_ERR_NULL;
     }
     const double x0 = fmugen_cos(q[1]);
-    const double x77 = (qd[1]*qd[1]);
-    const double x83 = -w->x5*x77;
-    const double x89 = x0*x83;
-    c[0] = -x89;
+    const double x40 = (qd[1]*qd[1]);
+    const double x43 = -x40*w->x5;
+    const double x79 = x0*x43;
+    c[0] = -x79;
     c[1] = 0;
     return FMUGEN_OK;
 }
@@ -123,16 +123,16 @@ int pr_robot_inverse_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     }
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
-    const double x75 = -qdd[0]*x1;
-    const double x77 = (qd[1]*qd[1]);
-    const double x78 = qdd[0]*w->x9;
-    const double x82 = -qdd[1]*w->x5;
-    const double x83 = -w->x5*x77;
-    const double x85 = x0*x83 + x1*x82;
-    const double x86 = -x85 + x78;
-    const double x87 = qdd[1]*w->x8 - w->x5*x75;
-    tau[0] = x86;
-    tau[1] = x87;
+    const double x40 = (qd[1]*qd[1]);
+    const double x43 = -x40*w->x5;
+    const double x73 = -qdd[1]*w->x5;
+    const double x76 = x0*x43 + x1*x73;
+    const double x69 = -qdd[0]*x1;
+    const double x74 = qdd[1]*w->x8 - w->x5*x69;
+    const double x71 = qdd[0]*w->x9;
+    const double x77 = -x76 + x71;
+    tau[0] = x77;
+    tau[1] = x74;
     return FMUGEN_OK;
 }
 
@@ -142,31 +142,25 @@ int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
     if (w == NULL || q == NULL || qd == NULL || u == NULL || qdd == NULL) {
         return FMUGEN_ERR_NULL;
     }
-    const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
+    const double x0 = fmugen_cos(q[1]);
     const double x15 = (x1*x1);
-    const double x22 = -qd[1]*w->x5;
-    const double x29 = -qd[0]*x0;
-    const double x40 = qd[1]*x29;
-    const double x43 = x40*w->x5;
-    const double x44 = qd[1]*x22;
-    const double x46 = u[1] - x43;
-    const double x49 = x40*w->x48;
-    const double x51 = x46*w->x47 + x49;
-    const double x52 = x15*w->x48;
-    const double x56 = x0*x44 + x1*x51;
-    const double x58 = x52 + w->x9;
-    const double x59 = (1.0/x58);
-    const double x60 = u[0] + x56;
-    const double x62 = x59*x60;
-    const double x63 = -x1*x62;
-    const double x65 = x40 + x63;
-    const double x67 = (w->x5*x65 + x46)*w->x45;
-    if (!(x58 > 0.0) || !isfinite(x58) || !(w->x8 > 0.0) || !isfinite(w->x8)) {
+    const double x51 = x15*w->x47;
+    const double x57 = x51 + w->x9;
+    const double x40 = (qd[1]*qd[1]);
+    const double x43 = -x40*w->x5;
+    const double x58 = (1.0/x57);
+    const double x48 = u[1]*w->x46;
+    const double x55 = x0*x43 + x1*x48;
+    const double x59 = u[0] + x55;
+    const double x60 = x58*x59;
+    const double x50 = x1*w->x46;
+    const double x61 = u[1]*w->x45 + x50*x60;
+    if (!(x57 > 0.0) || !isfinite(x57) || !(w->x8 > 0.0) || !isfinite(w->x8)) {
         return FMUGEN_ERR_NOT_PD;
     }
-    qdd[0] = x62;
-    qdd[1] = x67;
+    qdd[0] = x60;
+    qdd[1] = x61;
     return FMUGEN_OK;
 }
 
@@ -177,8 +171,8 @@ int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q,
         return FMUGEN_ERR_NULL;
     }
     const double x1 = fmugen_sin(q[1]);
-    const double x22 = -qd[1]*w->x5;
     const double x28 = -qd[0]*x1;
+    const double x22 = -qd[1]*w->x5;
     const double x30 = qd[0]*w->x9;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
     const double x39 = (1.0/2.0)*qd[0]*x30 + (1.0/2.0)*qd[1]*x31 + (1.0/2.0)*x22*x28;
@@ -196,20 +190,20 @@ int pr_robot_inverse_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x22 = -qd[1]*w->x5;
-    const double x71 = 2*x22;
-    const double x73 = x0*x71;
-    const double x76 = -qdd[0]*x0;
-    const double x77 = (qd[1]*qd[1]);
-    const double x82 = -qdd[1]*w->x5;
-    const double x83 = -w->x5*x77;
-    const double x84 = x0*x82 - x1*x83;
-    const double x91 = -w->x5*x76;
+    const double x65 = 2*x22;
+    const double x67 = x0*x65;
+    const double x40 = (qd[1]*qd[1]);
+    const double x43 = -x40*w->x5;
+    const double x70 = -qdd[0]*x0;
+    const double x81 = -w->x5*x70;
+    const double x73 = -qdd[1]*w->x5;
+    const double x75 = x0*x73 - x1*x43;
     dtau_dq[0] = 0;
-    dtau_dq[1] = -x84;
+    dtau_dq[1] = -x75;
     dtau_dq[2] = 0;
-    dtau_dq[3] = x91;
+    dtau_dq[3] = x81;
     dtau_dqd[0] = 0;
-    dtau_dqd[1] = -x73;
+    dtau_dqd[1] = -x67;
     dtau_dqd[2] = 0;
     dtau_dqd[3] = 0;
     return FMUGEN_OK;
@@ -225,9 +219,9 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x13 = -x1*w->x5;
-    const double x77 = (qd[1]*qd[1]);
-    const double x83 = -w->x5*x77;
-    const double x89 = x0*x83;
+    const double x40 = (qd[1]*qd[1]);
+    const double x43 = -x40*w->x5;
+    const double x79 = x0*x43;
     const double d0 = (w->x9);
     const double L0_0 = sqrt(d0);
     const double r0 = 1.0/L0_0;
@@ -239,7 +233,7 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
         return FMUGEN_ERR_NOT_PD;
     }
     {
-        const double z0 = ((u[0] + x89))*r0;
+        const double z0 = ((u[0] + x79))*r0;
         const double z1 = ((u[1]) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         qdd[1] = w1;
@@ -249,19 +243,19 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
     const double x22 = -qd[1]*w->x5;
-    const double x71 = 2*x22;
-    const double x73 = x0*x71;
-    const double x76 = -qdd[0]*x0;
-    const double x82 = -qdd[1]*w->x5;
-    const double x84 = x0*x82 - x1*x83;
-    const double x91 = -w->x5*x76;
+    const double x65 = 2*x22;
+    const double x67 = x0*x65;
+    const double x70 = -qdd[0]*x0;
+    const double x81 = -w->x5*x70;
+    const double x73 = -qdd[1]*w->x5;
+    const double x75 = x0*x73 - x1*x43;
     {
         dqdd_dq[2] = 0.0;
         dqdd_dq[0] = 0.0;
     }
     {
-        const double z0 = ((x84))*r0;
-        const double z1 = ((-x91) - L1_0*z0)*r1;
+        const double z0 = ((x75))*r0;
+        const double z1 = ((-x81) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -272,7 +266,7 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
         dqdd_dqd[0] = 0.0;
     }
     {
-        const double z0 = ((x73))*r0;
+        const double z0 = ((x67))*r0;
         const double z1 = (-(L1_0*z0))*r1;
         const double w1 = (z1)*r1;
         dqdd_dqd[3] = w1;
@@ -304,21 +298,21 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
         return FMUGEN_ERR_NULL;
     }
     const double x0 = fmugen_cos(q[1]);
+    const double x29 = -qd[0]*x0;
     const double x1 = fmugen_sin(q[1]);
+    const double x28 = -qd[0]*x1;
     const double x13 = -x1*w->x5;
     const double x22 = -qd[1]*w->x5;
-    const double x28 = -qd[0]*x1;
-    const double x29 = -qd[0]*x0;
     const double x30 = qd[0]*w->x9;
+    const double x82 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
-    const double x69 = x29*w->x5;
-    const double x90 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x69;
-    const double x92 = (1.0/2.0)*x30 + (1.0/2.0)*qd[0]*w->x9 - 1.0/2.0*qd[1]*x13 - 1.0/2.0*x1*x22;
-    const double x93 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
+    const double x83 = (1.0/2.0)*x31 + (1.0/2.0)*qd[1]*w->x8 - 1.0/2.0*x28*w->x5;
+    const double x63 = x29*w->x5;
+    const double x80 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x63;
     dT_dq[0] = 0;
-    dT_dq[1] = x90;
-    dT_dqd[0] = x92;
-    dT_dqd[1] = x93;
+    dT_dq[1] = x80;
+    dT_dqd[0] = x82;
+    dT_dqd[1] = x83;
     dU_dq[0] = 0;
     dU_dq[1] = 0;
     return FMUGEN_OK;
@@ -479,9 +473,9 @@ int pr_robot_base_regressor_prepared(const pr_robot_prepared *w, const pr_robot_
     }
     const double r0 = fmugen_cos(q[1]);
     const double r1 = fmugen_sin(q[1]);
+    const double r21 = (qd[1]*qd[1]);
     const double r19 = -qdd[0]*r1;
     const double r20 = -qdd[0]*r0;
-    const double r21 = (qd[1]*qd[1]);
     const double r53 = qdd[1]*r0 - r1*r21;
     const double r54 = -qdd[1]*r1 - r0*r21;
     Yb[0] = qdd[0];

@@ -60,8 +60,8 @@ typedef struct {
     pr_robot_real x8;
     pr_robot_real x9;
     pr_robot_real x45;
+    pr_robot_real x46;
     pr_robot_real x47;
-    pr_robot_real x48;
 } pr_robot_prepared;
 
 /* prepare the parameters p for the *_prepared functions: w->p = p, then the terms that depend on the parameters only; call it again whenever p changes (2 adds, 6 muls, 0 function calls) */
@@ -70,7 +70,7 @@ int pr_robot_prepare(const pr_robot_real *p, pr_robot_prepared *w);
 /* inertia matrix M(q), n x n row-major (0 adds, 1 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_mass_matrix_prepared(const pr_robot_prepared *w, const pr_robot_real *q, pr_robot_real *M);
 
-/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (7 adds, 16 muls, 2 function calls, the parameter-only terms read from w) */
+/* forward dynamics qdd = M^-1 (u - c - g - f), by the articulated-body algorithm (4 adds, 12 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *qdd);
 
 /* kinetic energy T (links and rotors) and potential energy U (3 adds, 11 muls, 1 function calls, the parameter-only terms read from w) */
