@@ -1,21 +1,23 @@
-"""The order in which a function's tape entries are printed: few values live at once.
+"""The order in which a function's tape entries are printed.
 
 Input: a tape, the positions of the entries one function evaluates (its closure, in tape order)
 and the positions its outputs read. Output: the same positions in the order to print them.
 
 Why: a generated function is one long basic block, and the compiler keeps its instructions in
-about the order of the statements; a value computed long before its use occupies a register
-all the while or is spilled to the stack and loaded again. In tape order the recursions leave
-many such values (the bias forces of every link before the first articulated inertia, the
-sines and cosines of every joint at the top), and the UR5's forward dynamics with prepared
-parameters spilled one instruction in four at -O2.
+about the order of the statements, while an out-of-order core looks only a couple of hundred
+instructions ahead. In tape order the recursions come one after the other (the bias forces of
+every link, then the articulated inertias, ...), each value often computed long before it is
+read. Ordered as below, the UR5's forward dynamics with prepared parameters ran 16 % faster at
+gcc -O2 and the Panda's 13 % (same operations; its values wait about half as long for their
+first reader). That is not fewer spills (gcc spilled a little more), so the gain is in how much
+independent work the core finds close together.
 
-How: list scheduling, greedy on registers. Of the entries whose operands are all printed, the
-next is the one that frees the most values (operands it reads last, less the value it defines),
-ties going to the one with the longest chain of dependent latencies after it (so the work that
-the rest waits for starts early), then to tape order. Deterministic. Parameter-only entries are
-not scheduled: they are read from the prepared parameters (or folded into numbers) and printed
-first, as before. The op counts do not change, only the order.
+How: list scheduling. Of the entries whose operands are all printed, the next is the one that
+frees the most values (operands it is the last to read, less the value it defines), ties going
+to the one with the longest chain of dependent latencies after it (so the work the rest waits
+for starts early), then to tape order. Deterministic. Parameter-only entries are not scheduled:
+they are read from the prepared parameters (or folded into numbers) and printed first, as
+before. The op counts do not change, only the order.
 """
 from __future__ import annotations
 
