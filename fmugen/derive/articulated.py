@@ -247,12 +247,13 @@ def articulated_body(tree, tau, armature) -> ArticulatedBody:
 
 
 def _recorded(tree, frames, tau, armature) -> ArticulatedBody:
-    """The three passes on ``tree``'s tape, in the joint frames of ``frames`` (:class:`Slid` or the tree);
-    of the two forms of the bias forces, the one with the shorter recursion."""
+    """The three passes on ``tree``'s tape, in the joint frames of ``frames`` (:class:`Slid` or the tree),
+    with the form of the bias forces that costs fewer operations (both are recorded; the passes
+    read them alike)."""
     t = tree.t
     a0 = accelerations(t, tree.joints, tree.down, frames, tree.xd, None, tree.gravity)
-    passes = [_passes(tree, frames, f, tau, armature) for f in body_forces(t, frames, a0)]
-    return cheaper(t, passes, lambda aba: list(aba.qdd), tree.values is None)
+    f = cheaper(t, body_forces(t, frames, a0), lambda f: [x for w in f for v in w for x in v], tree.values is None)
+    return _passes(tree, frames, f, tau, armature)
 
 
 def _passes(tree, frames, f, tau, armature) -> ArticulatedBody:
