@@ -33,6 +33,8 @@ from .model import Model
 
 #: Above this condition number of the stacked base regressor the fit is not to be trusted.
 CONDITION_LIMIT = 1e4
+#: At most this many solves of the torque refinement, each from where the last one stopped.
+RESTARTS = 4
 
 
 @dataclass(frozen=True)
@@ -199,8 +201,17 @@ def _refine(pi: Callable[[np.ndarray], np.ndarray], jac: Callable[[np.ndarray], 
             fd = np.column_stack([(penalty(pi(v + h * e)) - base) / h for h, e in zip(steps, np.eye(len(v)))])
         return np.vstack([A @ J, pull * J / scale[:, None], fd])
 
+    # least_squares can stop on its step tolerance where the hinge's (finite-difference) Jacobian
+    # changes under it; started again from there, with its scaling taken afresh, it goes on: the
+    # PUMA record of test_identification ends at 1.3e-3 of the torques after one solve and at
+    # 1.8e-4 after two, depending on round-off in the data. So solve until the cost stops falling.
+    refined, cost = x, np.inf
     try:
-        refined = least_squares(residual, x, jac=jacobian, x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12).x
+        for _ in range(RESTARTS):
+            sol = least_squares(residual, refined, jac=jacobian, x_scale="jac", ftol=1e-12, xtol=1e-12, gtol=1e-12)
+            if not sol.cost < cost * (1 - 1e-6):
+                break
+            refined, cost = sol.x, sol.cost
     except (np.linalg.LinAlgError, ValueError):
         return x
     p = pi(refined)

@@ -323,7 +323,10 @@ TRIED = (
     "recursion of then (Panda 1,439 vs 1,527 symbolic, 1,411 vs 1,499 fixed; UR5 1,198 vs 1,393, 675 vs 725) but "
     "ran slower in this bench (gcc -O2, ratio to CasADi: Panda 0.76 / 0.79 against 0.75 / 0.71; UR5 0.91 / 0.73 "
     "against 0.94 / 0.59) and less accurately (Panda fixed 7e-15 against 5e-16 vs long double): the factorization "
-    "is one chain of dependent square roots and divisions. `auto` stays on the recursion.")
+    "is one chain of dependent square roots and divisions. Repeated after those changes, for the UR5 with "
+    "symbolic parameters in a benchmark of forward dynamics alone (gcc -O2, before the statements were "
+    "scheduled): 1,043 operations by Cholesky against 1,083 by the recursion, 0.91 against 0.86 of CasADi's "
+    "time. `auto` stays on the recursion.")
 
 
 def main(argv: list[str] | None = None) -> int:
