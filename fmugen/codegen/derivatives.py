@@ -50,9 +50,10 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
                         unused, (), tuple(local), hoisted)
 
     def function(name, doc, args, outs, picked, body_pr):
-        body = entry_lines(tape, tape.closure([e for _, e in picked]), body_pr, [e for _, e in picked])
+        ops = tape.operations([e for _, e in picked], hoisted)
+        body = entry_lines(tape, tape.closure([e for _, e in picked]), body_pr, [e for _, e in picked], ops)
         body += [f"{lhs} = {body_pr.doprint(e)};" for lhs, e in picked]
-        return make(name, doc, args, outs, body, tape.operations([e for _, e in picked], hoisted))
+        return make(name, doc, args, outs, body, ops)
 
     def wanted(name: str) -> bool:  # (the FMU asks only for what its runtime calls)
         return not config.functions or name in config.functions
@@ -75,15 +76,16 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
     M = out["M"]
     first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
     first_order = tape.closure(first)
-    body = entry_lines(tape, first_order, fd_printer, first)
+    tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
+    tape_ops = tape.operations(first + tangents + list(J.dQe_dF), hoisted)
+    body = entry_lines(tape, first_order, fd_printer, first, tape_ops)
     lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), lambda i: fd_printer.doprint(rhs[i]),
                                    lambda i: f"qdd[{i}]", config)
     body += lines + ["(void)qdd; /* not every model's tangents depend on the accelerations */"]
-    tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
     seen = set(first_order)
     later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]
     body.append("/* the tangents of inverse dynamics at these accelerations */")
-    body += entry_lines(tape, later, fd_printer, tangents + list(J.dQe_dF))
+    body += entry_lines(tape, later, fd_printer, tangents + list(J.dQe_dF), tape_ops)
 
     def column(name, cols, c, value):
         """Solve for column c of the n x cols row-major output ``name`` (value(k): its entry
@@ -102,7 +104,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
             lines, ops = column(name, cols, c, value(c))
             body += lines
             solve_ops = add_ops(solve_ops, ops)
-    fd_ops = add_ops(tape.operations(first + tangents + list(J.dQe_dF), hoisted), solve_ops)
+    fd_ops = add_ops(tape_ops, solve_ops)
     forward = make(
         "forward_dynamics_derivatives",
         "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"

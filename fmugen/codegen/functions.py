@@ -103,13 +103,17 @@ def declarations(real: str, args: tuple[str, ...], outputs: tuple[str, ...]) -> 
     return tuple(one(a) for a in args)
 
 
-def entry_lines(tape, order: list[int], printer: CPrinter, reads=()) -> list[str]:
+def entry_lines(tape, order: list[int], printer: CPrinter, reads=(), ops: dict | None = None) -> list[str]:
     """The declarations of tape entries ``order``: the parameter-only ones first (none when
     ``printer`` reads them from the prepared parameters), then the others in the order of
-    :func:`~fmugen.codegen.schedule.schedule` (``reads``: the expressions printed after them)."""
+    :func:`~fmugen.codegen.schedule.schedule` (``reads``: the expressions printed after them),
+    or in tape order for a function of more than ``split_ops`` operations (``ops``, its count):
+    it is split into parts that hand their values on through memory, and the schedule made
+    the Panda's split forward dynamics derivatives 40 % slower (bench/derivatives.py)."""
     fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0]) and not printer.skips(tape, i)]
-    rest = schedule(tape, [i for i in order if not tape.is_parameter_only(tape.entries[i][0])],
-                    output_positions(tape, reads))
+    rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
+    if ops is None or ops["adds"] + ops["muls"] <= printer.config.split_ops:
+        rest = schedule(tape, rest, output_positions(tape, reads))
     body = [printer.entry(tape, i) for i in fixed]
     if fixed and rest:
         body.append("/* from here on, terms that depend on the state */")
@@ -236,14 +240,14 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
         # parameter-only entries first (they depend on nothing else), then the rest as scheduled
         checked = pivot_checks(dyn, pr) if fn == "forward_dynamics" and articulated else ([], [])
         order = tape.closure([e for _, e in picked] + checked[0])
-        body = entry_lines(tape, order, pr, [e for _, e in picked] + checked[0]) + checked[1]
+        ops = tape.operations([e for _, e in picked], prepared is not None)
+        body = entry_lines(tape, order, pr, [e for _, e in picked] + checked[0], ops) + checked[1]
         for lhs, e in picked:
             if lhs is None:
                 continue
             body.append(f"{lhs} = {pr.doprint(e)};")
             if lhs in mirror:
                 body.append(f"{mirror[lhs]} = {lhs};")
-        ops = tape.operations([e for _, e in picked], prepared is not None)
         if fn == "forward_dynamics" and not articulated:
             lines, solve_ops = solve_lines(n, lambda i, j: pr.doprint(M[j, i]), lambda i: pr.doprint(rhs[i]),
                                            lambda i: f"qdd[{i}]", config)

@@ -42,13 +42,14 @@ def regressor_functions(dyn: Dynamics, config: CConfig = CConfig(),
         picked = [(f"{fn[0].upper()}[{k * len(cols) + a}]", reg.Y[k, j]) for k in range(n) for a, j in enumerate(cols)]
         name = "Y" if fn == "regressor" else "Yb"
         picked = [(lhs.replace(lhs.split("[")[0], name, 1), e) for lhs, e in picked]
-        body = entry_lines(tape, tape.closure([e for _, e in picked]), printer, [e for _, e in picked])
+        ops = tape.operations([e for _, e in picked], prepared is not None)
+        body = entry_lines(tape, tape.closure([e for _, e in picked]), printer, [e for _, e in picked], ops)
         body += [f"{lhs} = {printer.doprint(e)};" for lhs, e in picked]
         args = parameter_argument(("p", "q", "qd", "qdd", name), prepared)
         pointers = tuple(a for a in args if a not in ("p", ARG) or params)
         unused = tuple(a for a in args if a not in pointers)
         out.append(Function(fn, doc, declarations(f"{dyn.name}_real", args, (name,)), pointers, tuple(body),
-                            tape.operations([e for _, e in picked], prepared is not None), unused,
+                            ops, unused,
                             prepared=prepared is not None))
     return out
 
