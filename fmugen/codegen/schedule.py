@@ -17,7 +17,9 @@ frees the most values (operands it is the last to read, less the value it define
 to the one with the longest chain of dependent latencies after it (so the work the rest waits
 for starts early), then to tape order. Deterministic. Parameter-only entries are not scheduled:
 they are read from the prepared parameters (or folded into numbers) and printed first, as
-before. The op counts do not change, only the order.
+before. The op counts do not change, only the order. A function split into parts
+(:mod:`fmugen.codegen.split`) keeps tape order: its parts hand their values on through memory,
+and scheduled, the Panda's forward dynamics derivatives ran 40 % slower.
 """
 from __future__ import annotations
 
