@@ -109,7 +109,7 @@ def entry_lines(tape, order: list[int], printer: CPrinter, reads=(), ops: dict |
     :func:`~fmugen.codegen.schedule.schedule` (``reads``: the expressions printed after them),
     or in tape order for a function of more than ``split_ops`` operations (``ops``, its count):
     it is split into parts that hand their values on through memory, and the schedule made
-    the Panda's split forward dynamics derivatives 40 % slower (bench/derivatives.py)."""
+    the Panda's split forward dynamics derivatives take 1.5 times as long (bench/derivatives.py)."""
     fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0]) and not printer.skips(tape, i)]
     rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
     if ops is None or ops["adds"] + ops["muls"] <= printer.config.split_ops:
