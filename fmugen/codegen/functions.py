@@ -106,13 +106,14 @@ def declarations(real: str, args: tuple[str, ...], outputs: tuple[str, ...]) -> 
 def entry_lines(tape, order: list[int], printer: CPrinter, reads=(), ops: dict | None = None) -> list[str]:
     """The declarations of tape entries ``order``: the parameter-only ones first (none when
     ``printer`` reads them from the prepared parameters), then the others in the order of
-    :func:`~fmugen.codegen.schedule.schedule` (``reads``: the expressions printed after them),
-    or in tape order for a function of more than ``split_ops`` operations (``ops``, its count):
-    it is split into parts that hand their values on through memory, and the schedule made
-    the Panda's split forward dynamics derivatives take 1.5 times as long (bench/derivatives.py)."""
+    :func:`~fmugen.codegen.schedule.schedule` (``reads``: the expressions printed after them;
+    ``ops``: the function's operation count), or in tape order without ``ops`` or for a
+    function of more than ``split_ops`` operations: it is split into parts that hand their
+    values on through memory, and the schedule made the Panda's split forward dynamics
+    derivatives take 1.5 times as long (bench/derivatives.py)."""
     fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0]) and not printer.skips(tape, i)]
     rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
-    if ops is None or ops["adds"] + ops["muls"] <= printer.config.split_ops:
+    if ops is not None and ops["adds"] + ops["muls"] <= printer.config.split_ops:
         rest = schedule(tape, rest, output_positions(tape, reads))
     body = [printer.entry(tape, i) for i in fixed]
     if fixed and rest:

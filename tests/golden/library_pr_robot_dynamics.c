@@ -473,9 +473,9 @@ int pr_robot_base_regressor_prepared(const pr_robot_prepared *w, const pr_robot_
     }
     const double r0 = fmugen_cos(q[1]);
     const double r1 = fmugen_sin(q[1]);
-    const double r21 = (qd[1]*qd[1]);
     const double r19 = -qdd[0]*r1;
     const double r20 = -qdd[0]*r0;
+    const double r21 = (qd[1]*qd[1]);
     const double r53 = qdd[1]*r0 - r1*r21;
     const double r54 = -qdd[1]*r1 - r0*r21;
     Yb[0] = qdd[0];
