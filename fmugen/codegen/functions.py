@@ -108,9 +108,8 @@ def entry_lines(tape, order: list[int], printer: CPrinter, reads=(), ops: dict |
     ``printer`` reads them from the prepared parameters), then the others in the order of
     :func:`~fmugen.codegen.schedule.schedule` (``reads``: the expressions printed after them;
     ``ops``: the function's operation count), or in tape order without ``ops`` or for a
-    function of more than ``split_ops`` operations: it is split into parts that hand their
-    values on through memory, and the schedule made the Panda's split forward dynamics
-    derivatives take 1.5 times as long (bench/derivatives.py)."""
+    function of more than ``split_ops`` operations, which is split into parts (why: the module
+    :mod:`fmugen.codegen.schedule`)."""
     fixed = [i for i in order if tape.is_parameter_only(tape.entries[i][0]) and not printer.skips(tape, i)]
     rest = [i for i in order if not tape.is_parameter_only(tape.entries[i][0])]
     if ops is not None and ops["adds"] + ops["muls"] <= printer.config.split_ops:

@@ -9,8 +9,9 @@ instructions ahead. In tape order the recursions come one after the other (the b
 every link, then the articulated inertias, ...), each value often computed long before it is
 read. Ordered as below, the forward dynamics with prepared parameters of the UR5 and of the Panda
 took 13 % less time at gcc -O2 (a benchmark of that function alone; the same operations, its
-values waiting about half as long for their first reader). That is not fewer spills (gcc spilled a little more), so the gain is in how much
-independent work the core finds close together.
+values waiting about half as long for their first reader). That is not fewer spills (gcc
+spilled a little more), so the gain is in how much independent work the core finds close
+together.
 
 How: list scheduling. Of the entries whose operands are all printed, the next is the one that
 frees the most values (operands it is the last to read, less the value it defines), ties going
@@ -34,11 +35,10 @@ LATENCY = {"op": 4, "division": 14, "call": 25}
 
 
 def _latency(expr: sp.Expr) -> int:
-    if any(isinstance(a, sp.Function) for a in sp.preorder_traversal(expr)) or expr.has(sp.Piecewise):
+    parts = list(sp.preorder_traversal(expr))
+    if any(isinstance(a, (sp.Function, sp.Piecewise)) for a in parts):
         return LATENCY["call"]
-    if any(a.is_Pow and a.exp.is_negative for a in sp.preorder_traversal(expr)):
-        return LATENCY["division"]
-    return LATENCY["op"]
+    return LATENCY["division"] if any(a.is_Pow and a.exp.is_negative for a in parts) else LATENCY["op"]
 
 
 def schedule(tape: Tape, order: list[int], outputs: set[int]) -> list[int]:
@@ -90,8 +90,6 @@ def schedule(tape: Tape, order: list[int], outputs: set[int]) -> list[int]:
             waiting[u] -= 1
             if waiting[u] == 0:
                 heapq.heappush(heap, (-gain(u), -height[u], u))
-    if len(out) != len(order):  # cannot happen for a closure; keep tape order rather than lose entries
-        return list(order)
     return out
 
 
