@@ -190,11 +190,14 @@ def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
     cache = dyn._expanded
     with _RECORDING:
         if "lagrangian_derivatives" not in cache:
-            n = dyn.dof
+            n, out = dyn.dof, dyn.program.outputs
             tangents = _Tangents(dyn.program.tape)
-            Qe = dyn.program.outputs["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
-            phi = [dyn.program.tape(J.dT_dq[k] - J.dU_dq[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
-            mom = list(J.dT_dqd)
+            Qe = out["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
+            if "T_q" in out:  # a tree: dT/dq and M qd from the velocity recursion, O(n) entries
+                T_q, U_q, mom = out["T_q"], out["g"], list(out["p"])
+            else:  # the tangents of T and U (O(n) entries each, O(n^2) in all)
+                T_q, U_q, mom = J.dT_dq, J.dU_dq, list(J.dT_dqd)
+            phi = [dyn.program.tape(T_q[k] - U_q[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
             cols_q = [tangents.derivatives([*phi, *mom], x) for x in dyn.q]
             cols_qd = [tangents.derivatives(phi, x) for x in dyn.qd]
             cache["lagrangian_derivatives"] = LagrangianDerivatives(

@@ -363,8 +363,37 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
             vecs["tau"][c] += rotor * qdd[c]
         return {"S": S.applyfunc(t), **{k: v.applyfunc(t) for k, v in vecs.items()}}
 
-    outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler)
+    def kinetic_gradients() -> dict[str, sp.Matrix]:
+        """``dT/dq`` and the momentum ``M qd = dT/dqd`` by the velocity recursion (see
+        :func:`kinetic_gradient`): recorded when first read, after the first derivatives'
+        tangents (the symplectic integrator's second derivatives are their tangents)."""
+        T_q, p = kinetic_gradient(tree)
+        vecs = coordinates({"T_q": T_q, "p": p})
+        for c, rotor in enumerate(rotors):
+            vecs["p"][c] += rotor * qd[c]
+        return {k: v.applyfunc(t) for k, v in vecs.items()}
+
+    outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler,
+                              later=((("T_q", "p"), kinetic_gradients),))
     return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(tree, n))
+
+
+def kinetic_gradient(tree: _Tree) -> tuple[list, list]:
+    """``dT/dx_j`` and ``dT/dxd_j`` per joint, each one pairing of the composite momentum.
+
+    Turning joint ``j`` turns its subtree about ``s_j`` (in the ground's frame, every axis and
+    inertia below ``j`` by ``s_j x``) and leaves its parent's velocity ``v_p`` behind: the
+    velocities of the subtree change by ``s_j x (v_i - v_p)`` and their inertias rotate, and the
+    two rotations cancel in ``T = 1/2 sum_i v_i . I_i v_i``; what is left is
+    ``dT/dx_j = hc_j . (v_p x s_j) = hc_j . (v_j x s_j) = Sdot_j . hc_j`` (``v_j - v_p`` is along
+    ``s_j``), and ``dT/dxd_j = s_j . hc_j`` (the momentum, ``M xd``). O(1) per joint after the
+    velocity recursion, against forward-mode tangents of T in every coordinate, O(n) each: what
+    the second derivatives of the symplectic integrator are taken of.
+    """
+    t = tree.t
+    T_q = [t(sdot(tree.sdot[i], tree.hc[i])) for i in range(len(tree.joints))]
+    p = [t(sdot(tree.maps[i].axis, tree.hc[i])) for i in range(len(tree.joints))]
+    return T_q, p
 
 
 def _kinematic_frames(tree: _Tree, n: int) -> tuple[KinematicFrame, ...]:

@@ -219,29 +219,37 @@ class DeferredOutputs(dict):
     ``record()`` returns the deferred outputs, all of them at once, recorded on the tape after
     everything else: so the tape's numbering does not depend on which of them was read first,
     and a caller that reads none of them (an FMU's forward dynamics and energy) does not pay
-    for them. ``in`` and iteration see the deferred names too.
+    for them. ``later`` holds further groups ``(names, record)``, each recorded when one of its
+    names is first read, after the groups before it (the symplectic integrator's recursions,
+    read after the first derivatives' tangents: those keep their numbers). ``in`` and iteration
+    see the deferred names too.
     """
 
-    def __init__(self, ready: dict, deferred: tuple[str, ...], record) -> None:
+    def __init__(self, ready: dict, deferred: tuple[str, ...], record, later: tuple = ()) -> None:
         super().__init__(ready)
-        self._deferred, self._record = tuple(deferred), record
+        self._groups = [(tuple(deferred), record), *((tuple(names), r) for names, r in later)]
         self._lock = threading.Lock()  # (threads generating C from one derivation read them at once)
 
-    def _complete(self) -> None:
+    def _complete(self, key: str | None = None) -> None:
+        """Record the groups up to the one holding ``key`` (all of them for ``None``)."""
         with self._lock:
-            if self._record is not None:
-                self.update(self._record())
-                self._record = None
+            for k, (names, record) in enumerate(self._groups):
+                if record is not None:
+                    self.update(record())
+                    self._groups[k] = (names, None)
+                if key in names:
+                    break
 
     def __missing__(self, key: str):
-        if key in self._deferred:
-            self._complete()
+        if any(key in names for names, _ in self._groups):
+            self._complete(key)
             if dict.__contains__(self, key):
                 return dict.__getitem__(self, key)
         raise KeyError(key)
 
     def __contains__(self, key: object) -> bool:
-        return dict.__contains__(self, key) or (key in self._deferred and self._record is not None)
+        return dict.__contains__(self, key) or any(key in names and record is not None
+                                                   for names, record in self._groups)
 
     def get(self, key, default=None):
         return self[key] if key in self else default
