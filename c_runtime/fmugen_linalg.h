@@ -3,7 +3,9 @@
  * solver for the symmetric positive definite mass matrix: in-place Cholesky-Banachiewicz factorisation followed by
  * forward and back substitution, in double (fmugen_cholesky_solve: factor, then substitute,
  * also separately for several right-hand sides) and in float (the same names with an f, for
- * single-precision FPUs: no double arithmetic at all).
+ * single-precision FPUs: no double arithmetic at all), and the tree-sparse L^T L factorisation
+ * and solve of many right-hand sides the large models' forward dynamics derivatives use
+ * (fmugen_tree_factor, fmugen_tree_solve, with f for float).
  * The two are the same algorithm line by line, as libm's sqrt and sqrtf; keep them in
  * step (tests/test_precision.py compares them). Header-only (static inline), no dynamic
  * memory, no globals; it is copied next to the generated <name>_dynamics.c. */
@@ -230,6 +232,124 @@ static inline int fmugen_cholesky_solvef(float *A, float *b, int n)
     }
     fmugen_cholesky_substitutef(A, b, n);
     return FMUGEN_OK;
+}
+
+/* Factor a symmetric positive definite n*n row-major matrix A = L^T L in place (double) when its
+ * nonzeros below the diagonal lie on paths to the root of a tree: parent[k] < k is the parent
+ * of row k (-1 for a root), A[k][j] for j < k is read only for the ancestors j of k. That is the
+ * mass matrix of a kinematic tree (a leg's joints do not move the other leg); the factor has the
+ * same pattern, no fill-in (Featherstone's LTL factorisation, RBDA 6.5), so it and each solve
+ * cost O(n d) for a tree of depth d, O(n^2) and O(n^3) for a chain (parent[k] = k - 1, every
+ * matrix). A pivot that is <= 0 or not finite gives FMUGEN_ERR_NOT_PD. */
+FMUGEN_NO_LOOP_VECTORIZE static inline int fmugen_tree_factor(double *A, const int *parent, int n)
+{
+    int i, j, k;
+
+    for (k = n - 1; k >= 0; k--) {
+        double *Lk = A + (size_t)k * (size_t)n;
+        const double d = Lk[k];
+        if (!(d > 0.0) || !isfinite(d)) {
+            return FMUGEN_ERR_NOT_PD;
+        }
+        Lk[k] = sqrt(d);
+        for (i = parent[k]; i >= 0; i = parent[i]) {
+            Lk[i] /= Lk[k];
+        }
+        for (i = parent[k]; i >= 0; i = parent[i]) {
+            double *Ai = A + (size_t)i * (size_t)n;
+            for (j = i; j >= 0; j = parent[j]) {
+                Ai[j] -= Lk[i] * Lk[j];
+            }
+        }
+    }
+    return FMUGEN_OK;
+}
+
+/* Overwrite each of the cols columns of the row-major n*cols matrix B by the solution x of
+ * L^T L x = b, with L from fmugen_tree_factor: L^T y = b from the last row up, then L x = y. */
+FMUGEN_NO_LOOP_VECTORIZE static inline void fmugen_tree_solve(const double *L, const int *parent, int n,
+                                                          double *B, int cols)
+{
+    int c, i, k;
+
+    for (c = 0; c < cols; c++) {
+        double *b = B + c;
+        for (k = n - 1; k >= 0; k--) {
+            const double *Lk = L + (size_t)k * (size_t)n;
+            const double y = b[(size_t)k * (size_t)cols] / Lk[k];
+            b[(size_t)k * (size_t)cols] = y;
+            for (i = parent[k]; i >= 0; i = parent[i]) {
+                b[(size_t)i * (size_t)cols] -= Lk[i] * y;
+            }
+        }
+        for (k = 0; k < n; k++) {
+            const double *Lk = L + (size_t)k * (size_t)n;
+            double s = b[(size_t)k * (size_t)cols];
+            for (i = parent[k]; i >= 0; i = parent[i]) {
+                s -= Lk[i] * b[(size_t)i * (size_t)cols];
+            }
+            b[(size_t)k * (size_t)cols] = s / Lk[k];
+        }
+    }
+}
+
+/* Factor a symmetric positive definite n*n row-major matrix A = L^T L in place (float) when its
+ * nonzeros below the diagonal lie on paths to the root of a tree: parent[k] < k is the parent
+ * of row k (-1 for a root), A[k][j] for j < k is read only for the ancestors j of k. That is the
+ * mass matrix of a kinematic tree (a leg's joints do not move the other leg); the factor has the
+ * same pattern, no fill-in (Featherstone's LTL factorisation, RBDA 6.5), so it and each solve
+ * cost O(n d) for a tree of depth d, O(n^2) and O(n^3) for a chain (parent[k] = k - 1, every
+ * matrix). A pivot that is <= 0 or not finite gives FMUGEN_ERR_NOT_PD. */
+FMUGEN_NO_LOOP_VECTORIZE static inline int fmugen_tree_factorf(float *A, const int *parent, int n)
+{
+    int i, j, k;
+
+    for (k = n - 1; k >= 0; k--) {
+        float *Lk = A + (size_t)k * (size_t)n;
+        const float d = Lk[k];
+        if (!(d > 0.0f) || !isfinite(d)) {
+            return FMUGEN_ERR_NOT_PD;
+        }
+        Lk[k] = sqrtf(d);
+        for (i = parent[k]; i >= 0; i = parent[i]) {
+            Lk[i] /= Lk[k];
+        }
+        for (i = parent[k]; i >= 0; i = parent[i]) {
+            float *Ai = A + (size_t)i * (size_t)n;
+            for (j = i; j >= 0; j = parent[j]) {
+                Ai[j] -= Lk[i] * Lk[j];
+            }
+        }
+    }
+    return FMUGEN_OK;
+}
+
+/* Overwrite each of the cols columns of the row-major n*cols matrix B by the solution x of
+ * L^T L x = b, with L from fmugen_tree_factorf: L^T y = b from the last row up, then L x = y. */
+FMUGEN_NO_LOOP_VECTORIZE static inline void fmugen_tree_solvef(const float *L, const int *parent, int n,
+                                                          float *B, int cols)
+{
+    int c, i, k;
+
+    for (c = 0; c < cols; c++) {
+        float *b = B + c;
+        for (k = n - 1; k >= 0; k--) {
+            const float *Lk = L + (size_t)k * (size_t)n;
+            const float y = b[(size_t)k * (size_t)cols] / Lk[k];
+            b[(size_t)k * (size_t)cols] = y;
+            for (i = parent[k]; i >= 0; i = parent[i]) {
+                b[(size_t)i * (size_t)cols] -= Lk[i] * y;
+            }
+        }
+        for (k = 0; k < n; k++) {
+            const float *Lk = L + (size_t)k * (size_t)n;
+            float s = b[(size_t)k * (size_t)cols];
+            for (i = parent[k]; i >= 0; i = parent[i]) {
+                s -= Lk[i] * b[(size_t)i * (size_t)cols];
+            }
+            b[(size_t)k * (size_t)cols] = s / Lk[k];
+        }
+    }
 }
 
 #endif /* FMUGEN_LINALG_H */

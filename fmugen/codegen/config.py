@@ -57,6 +57,12 @@ class CConfig:
     functions
         Emit only the functions of these names (``"forward_dynamics"``, ``"energy"``, ...; the
         FMU emits only what its runtime calls); empty (default): all of them.
+    unrolled_max
+        Up to this many coordinates ``<name>_forward_dynamics_derivatives`` factors M and solves
+        its 3n right-hand sides in unrolled straight-line code (:mod:`fmugen.codegen.solve`: the
+        arms and the 12-joint quadrupeds); above, by the loops of fmugen_linalg.h on M's tree
+        pattern (``fmugen_tree_factor``, ``fmugen_tree_solve``), whose code does not grow with n:
+        unrolled, the solves are O(n^3) lines (bench/RESULTS.md, "Derivatives at scale").
     forward_dynamics
         How ``<name>_forward_dynamics`` solves for qdd: ``"articulated"``, the articulated-body
         recursion on the tape (O(n), no mass matrix; a kinematic tree without mimic joints);
@@ -71,6 +77,7 @@ class CConfig:
     split_ops: int = 4000
     part_ops: int = 1000
     forward_dynamics: ForwardDynamics = "auto"
+    unrolled_max: int = 12
     functions: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:

@@ -9,8 +9,9 @@ Output: :class:`~fmugen.codegen.functions.Function` records for
 Forward dynamics follows from inverse dynamics at the accelerations it produces:
 ``tau(q, qd, qdd(q, qd, u)) = u`` gives ``dqdd/dx = -M^-1 dtau/dx`` (x = q, qd) and
 ``dqdd/du = M^-1 [I, J^T]`` (the generalized forces, then the external force components). The
-function factors M once (Cholesky, unrolled: :mod:`~fmugen.codegen.solve`), substitutes for qdd
-and then once per column.
+function factors M once (Cholesky, unrolled up to ``CConfig.unrolled_max`` coordinates, above by
+loops on M's tree pattern: :mod:`~fmugen.codegen.solve`), substitutes for qdd and then once per
+column.
 """
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ from .config import CConfig
 from .functions import ARG, Function, declarations, entry_lines, parameter_argument, printer_slots
 from .prepared import Prepared
 from .printer import CPrinter
-from .solve import add_ops, solve_lines, substitute_lines
+from .solve import (add_ops, solve_lines, substitute_lines, tree_factor_lines, tree_parents, tree_solve_lines,
+                    tree_store_lines)
 
 
 def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
@@ -79,30 +81,54 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
     tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
     tape_ops = tape.operations(first + tangents + list(J.dQe_dF), hoisted)
     body = entry_lines(tape, first_order, fd_printer, first, tape_ops)
-    lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), lambda i: fd_printer.doprint(rhs[i]),
-                                   lambda i: f"qdd[{i}]", config)
-    body += lines + ["(void)qdd; /* not every model's tangents depend on the accelerations */"]
-    seen = set(first_order)
-    later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]
-    body.append("/* the tangents of inverse dynamics at these accelerations */")
-    body += entry_lines(tape, later, fd_printer, tangents + list(J.dQe_dF), tape_ops)
-
-    def column(name, cols, c, value):
-        """Solve for column c of the n x cols row-major output ``name`` (value(k): its entry
-        in row k before the solve, a SymPy expression)."""
-        def rhs_c(k):
-            e = sp.sympify(value(k))
-            return None if e == 0 else fd_printer.doprint(e)
-        return substitute_lines(n, rhs_c, lambda k: f"{name}[{k * cols + c}]", config)
-
-    for name, cols, value in (
+    outputs = (
         ("dqdd_dq", n, lambda c: lambda k: -J.dtau_dq[k, c]),
         ("dqdd_dqd", n, lambda c: lambda k: -J.dtau_dqd[k, c]),
         ("dqdd_du", nu, lambda c: (lambda k: 1 if k == c else 0) if c < n else (lambda k: J.dQe_dF[k, c - n])),
-    ):
-        for c in range(cols):
-            lines, ops = column(name, cols, c, value(c))
-            body += lines
+    )
+    seen = set(first_order)
+    later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]
+    local = [f"{real} qdd[{n}];"]
+    if n <= config.unrolled_max:
+        lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]),
+                                       lambda i: fd_printer.doprint(rhs[i]), lambda i: f"qdd[{i}]", config)
+        body += lines + ["(void)qdd; /* not every model's tangents depend on the accelerations */"]
+        body.append("/* the tangents of inverse dynamics at these accelerations */")
+        body += entry_lines(tape, later, fd_printer, tangents + list(J.dQe_dF), tape_ops)
+
+        def column(name, cols, c, value):
+            """Solve for column c of the n x cols row-major output ``name`` (value(k): its entry
+            in row k before the solve, a SymPy expression)."""
+            def rhs_c(k):
+                e = sp.sympify(value(k))
+                return None if e == 0 else fd_printer.doprint(e)
+            return substitute_lines(n, rhs_c, lambda k: f"{name}[{k * cols + c}]", config)
+
+        for name, cols, value in outputs:
+            for c in range(cols):
+                lines, ops = column(name, cols, c, value(c))
+                body += lines
+                solve_ops = add_ops(solve_ops, ops)
+    else:  # the loops of fmugen_linalg.h on M's tree pattern: code O(n^2), not O(n^3) (solve.py)
+        parent = tree_parents(M)
+        local.append(f"{real} L[{n * n}];")
+        body += tree_store_lines(parent, lambda i, j: fd_printer.doprint(M[i, j]))
+        body += [f"qdd[{i}] = {fd_printer.doprint(rhs[i])};" for i in range(n)]
+        lines, solve_ops = tree_factor_lines(parent, config)
+        more, ops = tree_solve_lines(parent, "qdd", 1, config)
+        body += lines + more
+        solve_ops = add_ops(solve_ops, ops)
+        body.append("/* the tangents of inverse dynamics at these accelerations */")
+        body += entry_lines(tape, later, fd_printer, tangents + list(J.dQe_dF), tape_ops)
+
+        def printed(e) -> str:
+            e = sp.sympify(e)
+            return config.literal(float(e)) if e.is_number else fd_printer.doprint(e)
+
+        for name, cols, value in outputs:
+            body += [f"{name}[{k * cols + c}] = {printed(value(c)(k))};" for k in range(n) for c in range(cols)]
+            more, ops = tree_solve_lines(parent, name, cols, config)
+            body += more
             solve_ops = add_ops(solve_ops, ops)
     fd_ops = add_ops(tape_ops, solve_ops)
     forward = make(
@@ -110,9 +136,11 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"
         + (f", u holding the {n} generalized forces and then the {nf} external force components" if nf else "")
         + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1"
-        + (" [I, J^T]" if nf else "") + " (the op count includes the unrolled Cholesky solves)",
+        + (" [I, J^T]" if nf else "") + (" (the op count includes the unrolled Cholesky solves)"
+                                          if n <= config.unrolled_max else
+                                          " (the op count includes the tree-sparse Cholesky solves' loops)"),
         ("p", "q", "qd", "u", "dqdd_dq", "dqdd_dqd", "dqdd_du"), ("dqdd_dq", "dqdd_dqd", "dqdd_du"),
-        body, fd_ops, (f"{real} qdd[{n}];",))
+        body, fd_ops, tuple(local))
 
     energy_picked = [(f"dT_dq[{i}]", J.dT_dq[i]) for i in range(n)]
     energy_picked += [(f"dT_dqd[{i}]", J.dT_dqd[i]) for i in range(n)]

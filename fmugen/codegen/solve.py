@@ -9,6 +9,11 @@ unrolled, the factor and the substitutions are one basic block with the expressi
 so the compiler schedules them together, and each row costs one reciprocal instead of one
 division per right-hand side (the divisions of a loop-based substitution are a serial chain).
 Entries known to be zero (the unit columns of ``M^-1``) are skipped.
+
+Above :attr:`~fmugen.codegen.config.CConfig.unrolled_max` coordinates the unrolled solves'
+O(n^3) lines dominate the code and its compile: :func:`tree_solve_lines` calls the loops of
+fmugen_linalg.h instead, on the tree pattern of M (:func:`tree_parents`), whose factor has no
+fill-in.
 """
 from __future__ import annotations
 
@@ -101,9 +106,70 @@ def solve_lines(n: int, matrix: Callable[[int, int], str], rhs: Callable[[int], 
     return lines + more, add_ops(ops, solve_ops)
 
 
+def tree_parents(M) -> list[int]:
+    """The parent of each row of the symmetric matrix ``M`` (SymPy, zeros known) in the tree
+    its pattern is: ``parent[i]`` the last ``j < i`` with ``M[i, j]`` not zero (-1 if none),
+    when every such ``j`` lies on the path from ``i`` to the root (a kinematic tree's mass
+    matrix, coordinates numbered parents first); otherwise the chain ``parent[i] = i - 1``
+    (dense, right for every matrix)."""
+    n = M.shape[0]
+    parent = []
+    for i in range(n):
+        below = [j for j in range(i) if M[i, j] != 0]
+        parent.append(below[-1] if below else -1)
+    for i in range(n):
+        path, j = set(), parent[i]
+        while j >= 0:
+            path.add(j)
+            j = parent[j]
+        if any(M[i, j] != 0 and j not in path for j in range(i)):
+            return [i - 1 for i in range(n)]
+    return parent
+
+
+def ancestors(parent: list[int], i: int) -> list[int]:
+    """The rows on the path from row ``i`` (excluded) to the root."""
+    out, j = [], parent[i]
+    while j >= 0:
+        out.append(j)
+        j = parent[j]
+    return out
+
+
+def tree_factor_lines(parent: list[int], config: CConfig, matrix: str = "L") -> tuple[list[str], dict[str, int]]:
+    """``M = L^T L`` in place in the local array ``matrix`` (its rows filled on the tree
+    pattern, :func:`tree_store_lines`) by ``fmugen_tree_factor``; returns ``FMUGEN_ERR_NOT_PD``
+    unless every pivot is positive and finite. Declares ``parent``; the count is the loops'."""
+    n, f = len(parent), config.suffix
+    paths = [ancestors(parent, k) for k in range(n)]
+    pairs = sum(len(paths[i]) + 1 for k in range(n) for i in paths[k])
+    ops = {"adds": pairs, "muls": pairs + sum(len(p) for p in paths), "funcs": n}
+    lines = [f"static const int parent[{n}] = {{{', '.join(map(str, parent))}}};",
+             f"if (fmugen_tree_factor{f}({matrix}, parent, {n}) != FMUGEN_OK) {{",
+             "    return FMUGEN_ERR_NOT_PD;", "}"]
+    return lines, ops
+
+
+def tree_store_lines(parent: list[int], entry: Callable[[int, int], str], matrix: str = "L") -> list[str]:
+    """The stores of the lower triangle of M on the tree pattern (``entry(i, j)``, j <= i)."""
+    n = len(parent)
+    return [f"{matrix}[{i * n + j}] = {entry(i, j)};" for i in range(n) for j in [i, *ancestors(parent, i)]]
+
+
+def tree_solve_lines(parent: list[int], out: str, cols: int, config: CConfig,
+                     matrix: str = "L") -> tuple[list[str], dict[str, int]]:
+    """Solve in place for each of the ``cols`` columns of the row-major n x cols array ``out``
+    after :func:`tree_factor_lines` (``fmugen_tree_solve``); the count is the loops'."""
+    n = len(parent)
+    below = sum(len(ancestors(parent, k)) for k in range(n))
+    ops = {"adds": 2 * below * cols, "muls": (2 * below + 2 * n) * cols, "funcs": 0}
+    return [f"fmugen_tree_solve{config.suffix}({matrix}, parent, {n}, {out}, {cols});"], ops
+
+
 def add_ops(*counts: dict[str, int]) -> dict[str, int]:
     """The sum of operation counts (keys of the first)."""
     return {k: sum(c.get(k, 0) for c in counts) for k in counts[0]}
 
 
-__all__ = ["add_ops", "factor_lines", "solve_lines", "substitute_lines"]
+__all__ = ["add_ops", "ancestors", "factor_lines", "solve_lines", "substitute_lines", "tree_factor_lines",
+           "tree_parents", "tree_solve_lines", "tree_store_lines"]
