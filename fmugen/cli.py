@@ -124,7 +124,7 @@ def _parser() -> _Parser:
                             "of its default experiment, which fmugen check compares with")
     build.add_argument("--derivatives", action=argparse.BooleanOptionalAction, default=None,
                        help="include exact derivatives (directional and adjoint derivatives, the symplectic "
-                            "integrator); default: for models of at most 12 coordinates")
+                            "integrator); default: included")
 
     c = sub.add_parser("c", help="write the standalone C library of a model")
     c.set_defaults(func=commands.c)

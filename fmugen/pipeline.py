@@ -110,11 +110,9 @@ def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[s
     derivatives
         Include exact derivatives (fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative,
         fmi3GetAdjointDerivative and the symplectic integrator); without them those functions
-        return an error and the integrator is not offered. ``None`` (default): include them for
-        a model of at most 12 coordinates
-        (:data:`~fmugen.fmu.package.DERIVATIVES_MAX_COORDINATES`), and say so in a
-        :class:`~fmugen.errors.FmugenNote` when they are left out. A floating base's FMU has
-        none yet (``True`` is refused).
+        return an error and the integrator is not offered. ``None`` (default): include them
+        (:func:`~fmugen.fmu.package.fmu_derivatives`). A floating base's FMU has none yet
+        (``True`` is refused).
 
     Returns
     -------

@@ -10,13 +10,12 @@ from __future__ import annotations
 import hashlib
 import tempfile
 import uuid
-import warnings
 import zipfile
 from pathlib import Path
 
 from ..codegen import CConfig, c_files
 from ..derive import Dynamics
-from ..errors import BuildError, FmugenNote
+from ..errors import BuildError
 from ..files import write_atomic
 from ..resources import runtime_dir
 from .build import compile_shared, compiler_for, platform
@@ -25,13 +24,6 @@ from .terminals import ICON_FILE, TERMINALS_FILE, terminals_and_icons
 from .variables import variable_table
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
-#: An FMU includes its exact derivatives by default up to this many coordinates. Their generated
-#: code grows as n^3 and soon dominates the build. Twelve keeps them for the arms and the
-#: 12-joint quadrupeds, whose short legs make them cheap; a 12-link serial chain is the worst
-#: case at that size (build times with and without them: bench/RESULTS.md, "Why 12").
-DERIVATIVES_MAX_COORDINATES = 12
-
-
 #: The generated functions the FMU runtime calls (c_runtime/fmugen_model.c: forward dynamics and
 #: energy; with exact derivatives also fmugen_jacobian.c's and the symplectic integrator's).
 FMU_FUNCTIONS = ("forward_dynamics", "energy")
@@ -57,24 +49,18 @@ FMU_CODE = fmu_code(True)
 
 
 def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
-    """Whether an FMU of ``dyn`` includes exact derivatives: ``derivatives`` if given, else
-    whether the model has at most :data:`DERIVATIVES_MAX_COORDINATES` coordinates. Leaving them
-    out by default is said in a :class:`~fmugen.errors.FmugenNote`. A floating base has none
-    yet: its FMU is built without them, and ``derivatives=True`` is a :class:`BuildError`."""
+    """Whether an FMU of ``dyn`` includes exact derivatives: ``derivatives`` if given, else yes,
+    whatever the size (their code grows as n^2: the symplectic integrator's second derivatives
+    from the velocity recursion, derive/recursions.py; the solves of forward dynamics' by loops
+    above ``CConfig.unrolled_max`` coordinates, codegen/solve.py; build times: bench/RESULTS.md,
+    "Derivatives at scale"). A floating base has none yet: its FMU is built without them, and
+    ``derivatives=True`` is a :class:`BuildError`."""
     if dyn.floating_base:  # (no derivatives in the tangent space yet: derive/free_flyer.py)
         if derivatives:
             raise BuildError(f"{dyn.name}: exact derivatives of a floating base are not available yet; "
                              "build without --derivatives")
         return False
-    if derivatives is not None:
-        return bool(derivatives)
-    if dyn.dof <= DERIVATIVES_MAX_COORDINATES:
-        return True
-    warnings.warn(f"{dyn.name}: {dyn.dof} coordinates: the FMU leaves out exact derivatives (directional and "
-                  f"adjoint derivatives, the symplectic integrator: more than {DERIVATIVES_MAX_COORDINATES} "
-                  "coordinates make them slow to generate and compile); --derivatives includes them",
-                  FmugenNote, stacklevel=3)
-    return False
+    return True if derivatives is None else bool(derivatives)
 
 
 def runtime_files(fmi_version: int) -> dict[str, str]:
@@ -151,7 +137,7 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
 #: The FMU's copy of the report has the equations, operation counts and verification for models
 #: of at most this many coordinates; above, its tables and tree only (the equations of a humanoid
 #: are megabytes of intermediates, and making them would cost more than the rest of the build).
-DOCUMENTED_MAX_COORDINATES = DERIVATIVES_MAX_COORDINATES
+DOCUMENTED_MAX_COORDINATES = 12
 
 
 def documentation(dyn: Dynamics) -> dict[str, bytes]:
@@ -206,8 +192,7 @@ def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x8
         Include exact derivatives: fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative
         and fmi3GetAdjointDerivative, and the symplectic integrator (``solver.integrator = 3``).
         Without them those functions return an error and the integrator is not offered.
-        ``None`` (the default): include them for models of at most
-        :data:`DERIVATIVES_MAX_COORDINATES` coordinates (:func:`fmu_derivatives`).
+        ``None`` (the default): include them (:func:`fmu_derivatives`).
 
     Returns
     -------

@@ -1,7 +1,8 @@
 """FMUs without exact derivatives (``build_fmu(..., derivatives=False)``, ``fmugen build
---no-derivatives``, the default above 12 coordinates): they validate, say so in
+--no-derivatives``): they validate, say so in
 modelDescription.xml, refuse directional and adjoint derivatives and the symplectic integrator
-with a message that names the option, and simulate exactly as the FMU with derivatives does."""
+with a message that names the option, and simulate exactly as the FMU with derivatives does;
+the default includes them whatever the size."""
 from __future__ import annotations
 
 import types
@@ -16,7 +17,7 @@ from fmpy.fmi1 import FMICallException
 from fmpy.validation import validate_fmu
 
 import fmugen
-from fmugen.fmu.package import DERIVATIVES_MAX_COORDINATES, fmu_derivatives
+from fmugen.fmu.package import fmu_derivatives
 from conftest import dynamics
 from fmi_helpers import Instance
 
@@ -117,18 +118,18 @@ def test_simulation_equals_the_build_with_derivatives(plain, fmu, fmi_version, i
     assert np.ptp(runs[0]["q[1]"]) > 0.1  # it moved
 
 
-def test_default_is_on_up_to_the_threshold_and_says_so_above():
+def test_default_is_on_whatever_the_size():
     def model(n: int):
         return types.SimpleNamespace(dof=n, name=f"chain{n}", floating_base=False)
 
     with warnings.catch_warnings():
-        warnings.simplefilter("error")  # no note where they are included
-        assert fmu_derivatives(model(DERIVATIVES_MAX_COORDINATES)) is True
+        warnings.simplefilter("error")  # no note: nothing is left out
+        assert fmu_derivatives(model(12)) is True
+        assert fmu_derivatives(model(13)) is True
+        assert fmu_derivatives(model(100)) is True
         assert fmu_derivatives(dynamics(MODEL)) is True
         assert fmu_derivatives(model(50), True) is True
         assert fmu_derivatives(model(2), False) is False
-    with pytest.warns(fmugen.FmugenNote, match=f"chain13: 13 coordinates: the FMU leaves out exact derivatives"):
-        assert fmu_derivatives(model(DERIVATIVES_MAX_COORDINATES + 1)) is False
 
 
 def _planar_chain(n: int) -> str:
@@ -142,19 +143,18 @@ def _planar_chain(n: int) -> str:
 
 
 @pytest.mark.slow
-def test_cli_default_leaves_them_out_above_the_threshold(tmp_path, capsys):
+def test_cli_default_keeps_them_above_the_unrolled_size(tmp_path, capsys):
+    """13 coordinates: past the old 12-coordinate cut and CConfig.unrolled_max, so the forward
+    dynamics derivatives solve by fmugen_linalg.h's loops; the FMU has every derivative flag."""
     from fmugen.cli import main
 
     model = tmp_path / "chain13.toml"
-    model.write_text(_planar_chain(DERIVATIVES_MAX_COORDINATES + 1))
+    model.write_text(_planar_chain(13))
     out = tmp_path / "chain13.fmu"
     assert main(["build", str(model), "-o", str(out)]) == 0
-    err = capsys.readouterr().err.splitlines()
-    assert [line for line in err if line.startswith("fmugen: note:")] == [
-        f"fmugen: note: chain13: 13 coordinates: the FMU leaves out exact derivatives (directional and adjoint "
-        f"derivatives, the symplectic integrator: more than {DERIVATIVES_MAX_COORDINATES} coordinates make them slow "
-        "to generate and compile); --derivatives includes them"], err
-    assert set(_flags(out).values()) == {"false"}
+    assert "note" not in capsys.readouterr().err
+    assert set(_flags(out).values()) == {"true"}
+    assert "symplectic" in _integrators(out)
     assert validate_fmu(str(out)) == []
 
 

@@ -223,29 +223,26 @@ int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const p
     const double x0 = fmugen_cos(q[1]);
     const double x1 = fmugen_sin(q[1]);
     const double x28 = -qd[0]*x1;
-    const double x29 = -qd[0]*x0;
-    const double x14 = x0*w->x5;
     const double x22 = -qd[1]*w->x5;
-    const double x86 = (1.0/2.0)*qd[1]*x14 - 1.0/2.0*x0*x22;
+    const double x85 = -x22*x28;
+    const double x29 = -qd[0]*x0;
+    const double x24 = x0*x22;
+    const double x84 = x22*x29;
     const double x63 = x29*w->x5;
-    const double x84 = -x28*w->x5;
-    const double x85 = -1.0/2.0*qd[1]*x84 - 1.0/2.0*x22*x28;
-    const double x80 = (1.0/2.0)*x22*x29 - 1.0/2.0*qd[1]*x63;
-    const double x87 = -1.0/2.0*x63 - 1.0/2.0*x29*w->x5;
     phi[0] = 0;
-    phi[1] = x80;
+    phi[1] = x84;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;
     dphi_dq[3] = x85;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
-    dphi_dqd[2] = x86;
-    dphi_dqd[3] = x87;
+    dphi_dqd[2] = -x24;
+    dphi_dqd[3] = -x63;
     dmom_dq[0] = 0;
-    dmom_dq[1] = x86;
+    dmom_dq[1] = -x24;
     dmom_dq[2] = 0;
-    dmom_dq[3] = x87;
+    dmom_dq[3] = -x63;
     return FMUGEN_OK;
 }
 
