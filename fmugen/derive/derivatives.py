@@ -17,12 +17,35 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from functools import reduce
 
 import sympy as sp
 
 from .articulated import force_input_symbols
 from .lagrange import Dynamics
 from .tape import Tape, TapeSymbol
+
+
+def _partial(e: sp.Expr, s: sp.Symbol) -> sp.Expr:
+    """``sp.diff(e, s)``, the same expression, for a tape entry's right-hand side: sums and
+    products are taken apart here as SymPy's own ``_eval_derivative`` does (term by term, each
+    product as SymPy multiplies it), without the ``Derivative`` dispatch that was most of the
+    first derivatives' time (bench/RESULTS.md, "Derivatives at scale"); anything else by
+    ``sp.diff``."""
+    if e == s:
+        return sp.S.One
+    if s not in e.free_symbols:
+        return sp.S.Zero
+    if e.is_Add:
+        return e.func(*[_partial(a, s) for a in e.args])
+    if e.is_Mul:
+        args, terms = list(e.args), []
+        for i, a in enumerate(args):
+            d = _partial(a, s)
+            if d:
+                terms.append(reduce(lambda x, y: x * y, args[:i] + [d] + args[i + 1:], sp.S.One))
+        return sp.Add.fromiter(terms)
+    return sp.diff(e, s)
 
 
 class _Tangents:
@@ -35,7 +58,7 @@ class _Tangents:
     def _entry_partials(self, i: int) -> tuple[tuple[sp.Symbol, sp.Expr], ...]:
         if i not in self._partials:
             rhs = self.tape.entries[i][1]
-            self._partials[i] = tuple((s, sp.diff(rhs, s)) for s in sorted(rhs.free_symbols, key=str))
+            self._partials[i] = tuple((s, _partial(rhs, s)) for s in sorted(rhs.free_symbols, key=str))
         return self._partials[i]
 
     def derivatives(self, exprs: list[sp.Expr], wrt: sp.Symbol) -> list[sp.Expr]:
