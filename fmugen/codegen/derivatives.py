@@ -18,7 +18,7 @@ from __future__ import annotations
 import sympy as sp
 
 from ..derive import Dynamics
-from ..derive.derivatives import forward_dynamics_rhs, jacobians, lagrangian_derivatives
+from ..derive.derivatives import energy_gradients, forward_dynamics_rhs, jacobians, lagrangian_derivatives
 from .config import CConfig
 from .functions import ARG, Function, declarations, entry_lines, parameter_argument, printer_slots
 from .prepared import Prepared
@@ -142,9 +142,10 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         ("p", "q", "qd", "u", "dqdd_dq", "dqdd_dqd", "dqdd_du"), ("dqdd_dq", "dqdd_dqd", "dqdd_du"),
         body, fd_ops, tuple(local))
 
-    energy_picked = [(f"dT_dq[{i}]", J.dT_dq[i]) for i in range(n)]
-    energy_picked += [(f"dT_dqd[{i}]", J.dT_dqd[i]) for i in range(n)]
-    energy_picked += [(f"dU_dq[{i}]", J.dU_dq[i]) for i in range(n)]
+    T_q, T_qd, U_q = energy_gradients(dyn, J)
+    energy_picked = [(f"dT_dq[{i}]", T_q[i]) for i in range(n)]
+    energy_picked += [(f"dT_dqd[{i}]", T_qd[i]) for i in range(n)]
+    energy_picked += [(f"dU_dq[{i}]", U_q[i]) for i in range(n)]
     energy = function(
         "energy_derivatives",
         "gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g)",

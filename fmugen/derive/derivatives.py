@@ -184,6 +184,16 @@ def _jacobians(dyn: Dynamics) -> Jacobians:
     )
 
 
+def energy_gradients(dyn: Dynamics, J: Jacobians) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """``(dT/dq, dT/dqd = M qd, dU/dq = g)``: a tree's from its velocity recursion (O(n) entries:
+    :func:`~fmugen.derive.recursions.kinetic_gradient`, recorded after ``J``'s tangents), any
+    other model's from the tangents in ``J`` (O(n) entries per coordinate)."""
+    out = dyn.program.outputs
+    if "T_q" in out:
+        return out["T_q"], out["p"], out["g"]
+    return J.dT_dq, J.dT_dqd, J.dU_dq
+
+
 @dataclass(frozen=True)
 class LagrangianDerivatives:
     """What a Newton step of the variational (discrete Lagrange-d'Alembert) integrator needs.
@@ -216,10 +226,8 @@ def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
             n, out = dyn.dof, dyn.program.outputs
             tangents = _Tangents(dyn.program.tape)
             Qe = out["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
-            if "T_q" in out:  # a tree: dT/dq and M qd from the velocity recursion, O(n) entries
-                T_q, U_q, mom = out["T_q"], out["g"], list(out["p"])
-            else:  # the tangents of T and U (O(n) entries each, O(n^2) in all)
-                T_q, U_q, mom = J.dT_dq, J.dU_dq, list(J.dT_dqd)
+            T_q, mom, U_q = energy_gradients(dyn, J)
+            mom = list(mom)
             phi = [dyn.program.tape(T_q[k] - U_q[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
             cols_q = [tangents.derivatives([*phi, *mom], x) for x in dyn.q]
             cols_qd = [tangents.derivatives(phi, x) for x in dyn.qd]
@@ -232,5 +240,5 @@ def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
     return cache["lagrangian_derivatives"]
 
 
-__all__ = ["Jacobians", "LagrangianDerivatives", "forward_dynamics_rhs", "friction_force", "inverse_dynamics_vector",
-           "jacobians", "lagrangian_derivatives"]
+__all__ = ["Jacobians", "LagrangianDerivatives", "energy_gradients", "forward_dynamics_rhs", "friction_force",
+           "inverse_dynamics_vector", "jacobians", "lagrangian_derivatives"]
