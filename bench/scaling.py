@@ -31,8 +31,8 @@ FUNCTIONS = (("M", "mass_matrix"), ("S", "coriolis_matrix"), ("g", "gravity"), (
              ("FD", "forward_dynamics"))
 
 
-#: What ``--code`` builds: the FMU as ``fmugen build`` makes it by default (exact derivatives up
-#: to 12 coordinates), the FMU with or without its exact derivatives whatever the size, or the
+#: What ``--code`` builds: the FMU as ``fmugen build`` makes it by default (with exact derivatives
+#: since issue 26, whatever the size), the FMU with or without its exact derivatives whatever the size, or the
 #: dynamics functions alone as a library.
 CODES = ("build", "derivatives", "no-derivatives", "dynamics")
 
@@ -43,8 +43,8 @@ def measure(name: str, code: str = "build") -> dict:
     processes: the XML, the files) and compile (the compiler processes, in parallel), peak RSS of
     this process and of the largest compiler process, op counts.
 
-    ``code="build"`` makes the FMU as ``fmugen build`` does by default (with its exact derivatives
-    for at most 12 coordinates, :func:`fmugen.fmu.package.fmu_derivatives`), ``"derivatives"``
+    ``code="build"`` makes the FMU as ``fmugen build`` does by default (with its exact derivatives,
+    :func:`fmugen.fmu.package.fmu_derivatives`), ``"derivatives"``
     always with them (every FMU from issue 10 to the derivatives option), ``"no-derivatives"``
     never (``fmugen build --no-derivatives``), ``"dynamics"`` the
     dynamics functions only (no derivative functions: the FMU before issue 10), compiled as a
@@ -142,8 +142,8 @@ def main(argv: list[str] | None = None) -> int:
     body = "\n\n".join([
         "## Scaling with the chain length (bench/scaling.py)",
         f"Machine: {results.machine()}. Spatial N-link chain, symbolic inertial parameters, "
-        + {"build": "built as `fmugen build` does it by default (the FMU's C: the dynamics, and their derivative "
-                    "functions up to 12 coordinates)",
+        + {"build": "built as `fmugen build` does it by default (the FMU's C: the dynamics and their derivative "
+                    "functions)",
            "derivatives": "built as an FMU with its exact derivatives (`fmugen build --derivatives`)",
            "no-derivatives": "built as an FMU without exact derivatives (`fmugen build --no-derivatives`)",
            "dynamics": "the dynamics functions alone (no derivative functions), compiled as a library"}[args.code]
