@@ -178,8 +178,7 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
     # (function, output C lvalue, expression); symmetric M entries are computed once
     outputs: list[tuple[str, str, sp.Expr]] = []
     outputs += [("mass_matrix", f"M[{r * n + s}]", M[r, s]) for r, s in upper]
-    has_S = "S" in out  # (a floating base has none yet)
-    if wanted("coriolis_matrix") and has_S:
+    if wanted("coriolis_matrix"):
         outputs += [("coriolis_matrix", f"S[{k * n + j}]", out["S"][k, j]) for k in range(n) for j in range(n)]
     if wanted("coriolis"):
         outputs += [("coriolis", f"c[{k}]", out["c"][k]) for k in range(n)]
@@ -220,7 +219,9 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
 
     specs = [
         ("mass_matrix", "inertia matrix M(q), n x n row-major", ("p", "q", "M"), ("M",)),
-        ("coriolis_matrix", "Christoffel factorization S(q, qd), n x n row-major; c = S qd",
+        ("coriolis_matrix", ("Coriolis matrix S(q, qd), NV x NV row-major: c = S qd and dM/dt - 2 S skew along the "
+                             "motion (Pinocchio's computeCoriolisMatrix)") if dyn.floating_base
+         else "Christoffel factorization S(q, qd), n x n row-major; c = S qd",
          ("p", "q", "qd", "S"), ("S",)),
         ("coriolis", "Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd", ("p", "q", "qd", "c"), ("c",)),
         ("gravity", "gravity terms g(q) = dU/dq", ("p", "q", "g"), ("g",)),
@@ -242,7 +243,7 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
     ]
     functions = []
     for fn, doc, args, outs in specs:
-        if (config.functions and fn not in config.functions) or (fn == "coriolis_matrix" and not has_S):
+        if config.functions and fn not in config.functions:
             continue  # not asked for (the FMU's C): not printed at all
         picked = [(lhs, e) for f, lhs, e in outputs if f == fn]
         pr = fd_printer if fn == "forward_dynamics" else printer

@@ -1,7 +1,7 @@
 """The free-flyer joint at the root: a floating-base tree's results on a tape, in Pinocchio's coordinates.
 
 Input: a :class:`~fmugen.model.Model` whose ``floating_base`` is set. Output: a
-:class:`~fmugen.derive.tape.Program` of M, g, c, inverse and forward dynamics, T, U and the
+:class:`~fmugen.derive.tape.Program` of M, S, g, c, inverse and forward dynamics, T, U and the
 frames' world poses and Jacobians, per entry of the velocity ``v``.
 
 The coordinates are Pinocchio's ``JointModelFreeFlyer`` followed by the joints:
@@ -25,6 +25,19 @@ gravity ``g_b = R^T g`` (the model's gravity is in the world frame):
 * inverse dynamics, c, c + g: Newton-Euler from the base's classical accelerations
   ``alpha = omega_b'``, ``a = v_b' + omega_b x v_b - g_b``; the base's entries are the wrench
   of the base's body plus the roots' forces carried into the base frame.
+* S: the fixed base's recursion (:mod:`fmugen.derive.recursions`: ``S_jk = F_j . Sdot_k + 1/2
+  s_k . (D_j - K_j)``, ``S_kj = 1/2 s_k . (D_j + K_j)`` along each path) with the base's velocity
+  at its root, and the base as a joint of six axes ``e`` fixed in the base frame
+  (``Sdot_e = V_b x e``): its rows and columns are those formulas with ``k = e``, the vectors
+  carried into the base frame, and its 6 x 6 block is ``1/2 e_r . (D_c + K_c)`` with the whole
+  robot's inertia (``F_c = Ic e_c``, ``Fdot_c`` from the rate of ``Ic`` in the base frame) and
+  momentum (``hc``). Those formulas are the vector form of ``S = sum_b J_b^T (I_b Jdot_b + B_b
+  J_b)`` over the bodies, ``B_b m = 1/2 (v x* I m - I (v x m) + m x* I v)`` (Pinocchio's
+  ``computeCoriolisMatrix``, which it equals): ``S v = c`` and ``Mdot = S + S^T``, with ``Mdot``
+  the derivative of ``M`` along ``qdot = configuration_rate(q, v)`` (M depends on the joints'
+  positions alone). The fixed base's Christoffel factorization needs ``v = qdot``, and here
+  ``v`` is a quasi-velocity; of the many ``S`` with both properties this is Pinocchio's, so a
+  controller written against either gets the same matrix.
 * forward dynamics: the articulated-body algorithm with the base as its root (a 6 x 6 solve,
   :class:`~fmugen.derive.articulated.FloatingRoot`).
 * frames: the base-frame pose ``(R_l, x_l)`` and Jacobian of the fixed-base recursions, moved
@@ -34,9 +47,7 @@ gravity ``g_b = R^T g`` (the model's gravity is in the world frame):
   the world frame.
 
 The bodies are not regrouped (the regrouping of :mod:`fmugen.derive.regroup` drops at a root
-what a fixed base cannot move; a floating base would have to take it instead), and the
-Christoffel matrix S is not recorded: what a floating base's S should be in these
-quasi-velocities is a decision left open.
+what a fixed base cannot move; a floating base would have to take it instead).
 """
 from __future__ import annotations
 
@@ -46,7 +57,7 @@ from ..model import Body, Frame, Model, acceleration_symbols
 from .articulated import FloatingRoot, articulated_body, force_input_symbols, representable
 from .newton_euler import accelerations, body_forces, cheaper
 from .recursions import _Tree, force_inputs
-from .spatial import Inertia, ZERO3, add, cross, dot, matvec, record_body, sdot, spin
+from .spatial import Inertia, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot, spin
 from .tape import DeferredOutputs, KinematicFrame, Program
 
 #: Entries of the configuration and of the velocity that the free-flyer joint takes.
@@ -75,6 +86,13 @@ def configuration_rate(q, v) -> sp.Matrix:
     turn = cross(axis, om)
     quaternion = [(w * om[a] + turn[a]) / 2 for a in range(3)] + [-dot(axis, om) / 2]
     return sp.Matrix([*position, *quaternion, *v[NV_BASE:]])
+
+
+def _base_axes() -> list:
+    """The free-flyer's six motion axes in the base frame, in the order of ``v`` (linear x y z,
+    then angular x y z), as spatial motion vectors ``(angular, linear)``."""
+    unit = [[sp.S.One if r == k else sp.S.Zero for r in range(3)] for k in range(3)]
+    return [(list(ZERO3), e) for e in unit] + [(e, list(ZERO3)) for e in unit]
 
 
 def _skew_rows(h) -> list:
@@ -157,6 +175,36 @@ class _FreeFlyer:
             else:
                 n, F = t.vector(add(n, up[0])), t.vector(add(F, up[1]))
         return [*F, *n, *tau]
+
+    def coriolis_matrix(self) -> tuple[dict, list, list, list]:
+        """S per joint pair (the fixed base's recursion with the base's motion at the root),
+        the base's rows ``S_bj`` and columns ``S_jb`` per joint, and its 6 x 6 block (see the
+        module docstring; the base's entries in the order of ``v``: linear, then angular)."""
+        tree, t = self.tree, self.t
+        at_base: list = []
+        Sx = tree.coriolis_matrix(at_base)
+        V = tree.base_velocity
+        axes = _base_axes()
+        rates = [tuple(t.vector(x) for x in cross_motion(V, e)) for e in axes]  # Sdot of the base's axes
+        rows, columns = {}, {}
+        for i, F, P, Q in at_base:
+            rows[i] = [t(sdot(e, Q) / 2) for e in axes]
+            columns[i] = [t(sdot(r, F) + sdot(e, P) / 2) for e, r in zip(axes, rates)]
+        total, rate, hc = self.total_inertia(), Inertia.zero(), self.body.times(t, V)
+        for i in self.roots:
+            rate = rate + tree.rate_up(i)
+            up = tree.maps[i].force_up(tree.hc[i])
+            hc = (t.vector(add(hc[0], up[0])), t.vector(add(hc[1], up[1])))
+        rate = rate.recorded(t)
+        block = [[sp.S.Zero] * NV_BASE for _ in range(NV_BASE)]
+        for c, (e, r) in enumerate(zip(axes, rates)):
+            F = total.times(t, e)
+            D = [add(a, b) for a, b in zip(rate.times(t, e), cross_force(V, F))]
+            K = [add(a, b) for a, b in zip(cross_force(e, hc), total.times(t, r))]
+            Q = tuple(t.vector(add(a, b)) for a, b in zip(D, K))
+            for k, f in enumerate(axes):
+                block[k][c] = t(sdot(f, Q) / 2)
+        return Sx, rows, columns, block
 
     def world_frames(self) -> list[tuple[str, sp.Matrix, sp.Matrix, list, dict]]:
         """Every kinematic frame: name, world rotation and origin, its Jacobian's six base columns
@@ -271,9 +319,24 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
                 for c, rotor in enumerate(rotors):
                     vec[NV_BASE + c] += rotor * qdd[NV_BASE + c]
             vecs[name] = vec.applyfunc(t)
+        vecs["S"] = coriolis_matrix()
         return vecs
 
-    outputs = DeferredOutputs(outputs, ("tau", "cg", "c"), newton_euler)
+    def coriolis_matrix() -> sp.Matrix:
+        """S (NV x NV), recorded after the Newton-Euler vectors (whose entries keep their numbers)."""
+        Sx, rows, columns, block = ff.coriolis_matrix()
+        S = sp.zeros(nv, nv)
+        S[:NV_BASE, :NV_BASE] = sp.Matrix(block)
+        for i, j in enumerate(joints):
+            c = NV_BASE + j.coordinate
+            for r in range(NV_BASE):
+                S[r, c] += mult[i] * rows[i][r]
+                S[c, r] += mult[i] * columns[i][r]
+        for (i, k), val in Sx.items():
+            S[NV_BASE + joints[i].coordinate, NV_BASE + joints[k].coordinate] += mult[i] * mult[k] * val
+        return S.applyfunc(t)
+
+    outputs = DeferredOutputs(outputs, ("tau", "cg", "c", "S"), newton_euler)
     return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv))
 
 

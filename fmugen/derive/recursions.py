@@ -112,8 +112,13 @@ class _Tree:
             p, m = self.joints[i].parent, self.maps[i]
             if p >= 0:
                 carried[p] = carried[p] + m.inertia_up(self.Ic[i])
-                rate = (self.Ic_rate[i] + _scale_inertia(m.inertia_rate(self.Ic[i]), self.xd[i])).recorded(t)
-                carried_rate[p] = carried_rate[p] + m.inertia_up(rate)
+                carried_rate[p] = carried_rate[p] + self.rate_up(i)
+
+    def rate_up(self, i: int) -> Inertia:
+        """The rate of ``Ic_i`` along the motion, carried into the parent's frame (its own
+        joint's motion included): what joint ``i`` adds to its parent's ``Ic_rate``."""
+        m = self.maps[i]
+        return m.inertia_up((self.Ic_rate[i] + _scale_inertia(m.inertia_rate(self.Ic[i]), self.xd[i])).recorded(self.t))
 
     def velocities(self) -> None:
         """Velocities ``v``, axis rates ``Sdot = v x s``, momenta ``h`` and composite momenta ``hc``."""
@@ -147,9 +152,11 @@ class _Tree:
                 F, k = self.maps[k].force_up(F), parent
         return Mx
 
-    def coriolis_matrix(self) -> dict:
+    def coriolis_matrix(self, at_base: list | None = None) -> dict:
         """``S`` per joint pair along each path to the root (see the module docstring; the
-        ``F`` carried up are :meth:`mass_matrix`'s, found again on the tape)."""
+        ``F`` carried up are :meth:`mass_matrix`'s, found again on the tape). ``at_base``, if
+        given, receives per joint ``(i, F, P, Q)`` carried into the base's frame (a floating
+        base's rows and columns of S, :mod:`fmugen.derive.free_flyer`)."""
         t, Sx = self.t, {}
         for i in self.down:
             s = self.maps[i].axis
@@ -168,6 +175,8 @@ class _Tree:
                     Sx[k, i] = t(sdot(sk, Q) / 2)
                 parent = self.joints[k].parent
                 if parent < 0:
+                    if at_base is not None:
+                        at_base.append((i, *(self.maps[k].force_up(x) for x in (F, P, Q))))
                     break
                 F, P, Q = (self.maps[k].force_up(x) for x in (F, P, Q))
                 k = parent
