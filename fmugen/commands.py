@@ -210,7 +210,7 @@ def identify(args: argparse.Namespace) -> int:
 
     check_writable(args.output)  # before the fit
     dyn = _load(args)
-    result = fit(dyn, *read_csv(args.data, dyn.dof))
+    result = fit(dyn, *read_csv(args.data, dyn.nv, dyn.nq))
     for name, value, std in zip(result.names, result.base, result.base_std):
         print(f"  {name} = {value:.6g} +- {std:.2g}")
     rms = float((result.residual ** 2).mean()) ** 0.5

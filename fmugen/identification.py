@@ -19,6 +19,10 @@ with linear inequality constraints, solved through non-negative least squares), 
 stationarity test, so that the result is the solution of the problem, not of the data's round-off.
 CSV layout of ``fmugen identify``: a header row, then one row per sample with the columns
 ``q[1]..q[n], qd[1]..qd[n], qdd[1]..qdd[n], tau[1]..tau[n]`` (any other columns, e.g. time, are ignored).
+A floating base has Pinocchio's free-flyer coordinates (:mod:`fmugen.derive.free_flyer`):
+``q[1]..q[NQ]`` (the base's position and quaternion x y z w, then the joints) and NV entries of
+the others, the first six of ``tau`` the wrench on the base in its frame (force, then moment),
+zero where nothing pushes it (a robot in flight).
 """
 from __future__ import annotations
 
@@ -318,7 +322,7 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
         A kinematic-tree model or its derivation (tunable parameters: the kinematics' values are
         the model's defaults).
     q, qd, qdd, tau
-        Samples, m x n each.
+        Samples, m x n each (a floating base: q m x NQ, the others m x NV).
     weights
         Per joint (n) or per sample and joint (m x n) weights of the least squares (e.g. one
         over the torque noise's standard deviation), or ``None``.
@@ -353,8 +357,9 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
                           (y - W @ pb).reshape(tau.shape), condition, _model_values(dyn, std, torques))
 
 
-def read_csv(path: str | Path, n: int) -> tuple[np.ndarray, ...]:
-    """``q, qd, qdd, tau`` from a CSV of the layout in the module docstring."""
+def read_csv(path: str | Path, n: int, nq: int | None = None) -> tuple[np.ndarray, ...]:
+    """``q, qd, qdd, tau`` from a CSV of the layout in the module docstring (``n`` columns each,
+    ``q`` ``nq`` if given: a floating base's NQ)."""
     import csv
 
     with open(path, newline="", encoding="utf-8") as f:
@@ -363,7 +368,7 @@ def read_csv(path: str | Path, n: int) -> tuple[np.ndarray, ...]:
     data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=float)
     out = []
     for key in ("q", "qd", "qdd", "tau"):
-        cols = [header.index(f"{key}[{k}]") for k in range(1, n + 1)]
+        cols = [header.index(f"{key}[{k}]") for k in range(1, (nq if key == "q" and nq else n) + 1)]
         out.append(data[:, cols])
     return tuple(out)
 

@@ -74,12 +74,12 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # a floating base has no derivatives or regressor yet: its C is the functions of the tape
+    # a floating base has no derivatives yet: its C is the functions of the tape and the regressors
     tangents = not dyn.floating_base
     functions = (c_functions(dyn, config, prepared)
                  + (derivative_functions(dyn, config, prepared) if config.derivatives and tangents else [])
                  + kinematics_functions(dyn, config, prepared)
-                 + (regressor_functions(dyn, config, prepared) if config.regressor and tangents else []))
+                 + (regressor_functions(dyn, config, prepared) if config.regressor else []))
     if config.functions:
         unknown = sorted(set(config.functions) - {f.name for f in functions})
         if unknown:

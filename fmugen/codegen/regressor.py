@@ -34,8 +34,9 @@ def regressor_functions(dyn: Dynamics, config: CConfig = CConfig(),
     out = []
     for fn, cols, doc in (
         ("regressor", list(range(P)), f"regressor Y (n x {P} row-major) with tau = Y pi at fext = 0; pi the "
-         "standard parameters (per link XX XY XZ YY YZ ZZ MX MY MZ M about its joint frame, then the drives' "
-         "Ia Fv Fc)"),
+         "standard parameters (per link XX XY XZ YY YZ ZZ MX MY MZ M about its joint frame, "
+         + ("the floating base's first, about the base frame, " if reg.floating_base else "")
+         + "then the drives' Ia Fv Fc)"),
         ("base_regressor", list(independent), f"base regressor Y_b (n x {r} row-major) with tau = Y_b pi_b "
          "at fext = 0: the independent columns of the regressor"),
     ):

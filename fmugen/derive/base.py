@@ -77,12 +77,12 @@ def _compiled(tape: Tape, size: int, exprs: tuple, symbols: tuple):
 
 
 def stacked(reg: Regressor, inputs: tuple, parameters: dict, states: tuple) -> np.ndarray:
-    """``Y`` at states ``(q, qd, qdd)`` (each m x n), stacked: (m n) x P, rows sample-major."""
+    """``Y`` at states ``(q, qd, qdd)`` (m x nq, m x n, m x n), stacked: (m n) x P, rows sample-major."""
     q, qd, qdd = (np.asarray(x, dtype=float) for x in states)
-    m, n = q.shape
+    m, n = qd.shape
     values = dict(parameters)
-    for k, (a, b, c) in enumerate(zip(*inputs)):
-        values[a], values[b], values[c] = q[:, k], qd[:, k], qdd[:, k]
+    for symbols, samples in zip(inputs, (q, qd, qdd)):
+        values.update({a: samples[:, k] for k, a in enumerate(symbols)})
     flat = evaluate(reg.tape, list(reg.Y), values)
     W = np.zeros((m, n, reg.Y.shape[1]))
     for idx, v in enumerate(flat):
@@ -90,9 +90,15 @@ def stacked(reg: Regressor, inputs: tuple, parameters: dict, states: tuple) -> n
     return W.reshape(m * n, -1)
 
 
-def random_states(n: int, m: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``m`` random states (q, qd, qdd), each m x n, of order one."""
+def random_states(n: int, m: int, seed: int = 0, floating_base: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``m`` random states (q, qd, qdd), each m x n, of order one; with ``floating_base`` n is
+    NV and q has NQ = n + 1 columns, a random position and unit quaternion (x y z w) first."""
     rng = np.random.default_rng(seed)
+    if floating_base:
+        turns = rng.normal(size=(m, 4))
+        base = np.hstack([rng.uniform(-1, 1, (m, 3)), turns / np.linalg.norm(turns, axis=1, keepdims=True)])
+        q = np.hstack([base, rng.uniform(-np.pi, np.pi, (m, n - 6))])
+        return q, rng.uniform(-2, 2, (m, n)), rng.uniform(-3, 3, (m, n))
     return rng.uniform(-np.pi, np.pi, (m, n)), rng.uniform(-2, 2, (m, n)), rng.uniform(-3, 3, (m, n))
 
 
@@ -243,6 +249,13 @@ def _solve(reg: Regressor, inputs: tuple, parameters: dict, kept: list[int], sup
             angles[a] = circle_point(rng)
             vals[a] = QQ(rng.randint(-12, 12), 4)
             vals[b], vals[c] = QQ(rng.randint(-12, 12), 4), QQ(rng.randint(-12, 12), 4)
+        # a floating base's last entry of q (NQ = NV + 1: zip stopped before it). Its quaternion
+        # need not be a unit one here: it enters Y only through the gravity in the base frame,
+        # R^T g, which the base's arbitrary acceleration already covers (v_b' - R^T g), so no
+        # relation between the columns depends on it
+        for a in inputs[0][len(inputs[1]):]:
+            angles[a] = circle_point(rng)
+            vals[a] = QQ(rng.randint(-12, 12), 4)
         flat = ev.sample(list(reg.Y), angles, vals, seed=k)
         rows += [flat[i * P:(i + 1) * P] for i in range(n)]
     at = [(R.gens[k], rational(sp.Float(parameters[s]))) for k, s in enumerate(symbolic)]
@@ -279,7 +292,7 @@ def _solve(reg: Regressor, inputs: tuple, parameters: dict, kept: list[int], sup
 def _structure(reg: Regressor, inputs: tuple, parameters: dict, samples: int = 40) -> tuple:
     """The numeric step: stacked states and ``Y``, the kept and dependent columns, ``K`` (floats)."""
     n, P = reg.Y.shape
-    states = random_states(n, samples, seed=1)
+    states = random_states(n, samples, seed=1, floating_base=reg.floating_base)
     W = stacked(reg, inputs, parameters, states)
     kept = _independent(W)
     dependent = [j for j in range(P) if j not in kept]
@@ -307,7 +320,7 @@ def base_parameters(reg: Regressor, inputs: tuple, parameters: dict, samples: in
         (Kx, symbolic), exact_all = found, True
     base = BaseParameters(tuple(kept), (), (), np.zeros((0, P)), 0, exact_all, Kx, symbolic)
     Kr = base.matrix_at(parameters)
-    check = stacked(reg, inputs, parameters, random_states(n, 10, seed=2))
+    check = stacked(reg, inputs, parameters, random_states(n, 10, seed=2, floating_base=reg.floating_base))
     err = np.linalg.norm(check[:, kept] @ Kr - check) / max(np.linalg.norm(check), 1e-300)
     if err > 1e-9:
         raise DerivationError(f"the base parameters do not reproduce the regressor ({err:.2e} relative)")

@@ -58,7 +58,7 @@ from .articulated import FloatingRoot, articulated_body, force_input_symbols, re
 from .newton_euler import accelerations, body_forces, cheaper
 from .recursions import _Tree, force_inputs
 from .spatial import Inertia, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot, spin
-from .tape import DeferredOutputs, KinematicFrame, Program
+from .tape import DeferredOutputs, KinematicFrame, Program, Tape
 
 #: Entries of the configuration and of the velocity that the free-flyer joint takes.
 NQ_BASE, NV_BASE = 7, 6
@@ -106,12 +106,14 @@ def _substituted(body: Body, sub) -> Body:
 class _FreeFlyer:
     """The tree of the joints with the base's motion at its root, and the base's own terms."""
 
-    def __init__(self, model: Model, q, qd, qdd, values, force_symbols: list) -> None:
+    def __init__(self, model: Model, q, qd, qdd, values, force_symbols: list, tape: Tape | None = None,
+                 bodies: tuple[Inertia, list[Inertia]] | None = None) -> None:
         self.model, self.q, self.qd, self.qdd = model, q, qd, qdd
         nv = len(qd)
         self.tree = tree = _Tree(model, q[NQ_BASE:], qd[NV_BASE:], qdd[NV_BASE:], values, force_symbols,
                                  regrouped=False,
-                                 varying=(*q[:NQ_BASE], *qd[:NV_BASE], *qdd[:NV_BASE], *force_input_symbols(nv)))
+                                 varying=(*q[:NQ_BASE], *qd[:NV_BASE], *qdd[:NV_BASE], *force_input_symbols(nv)),
+                                 tape=tape, bodies=bodies[1] if bodies is not None else None)
         t = self.t = tree.t
         self.p = list(q[:3])
         self.R = quaternion_rotation(*q[3:7]).applyfunc(t)
@@ -120,7 +122,7 @@ class _FreeFlyer:
         self.v_lin, self.omega = list(qd[0:3]), list(qd[3:6])
         tree.base_velocity = (self.omega, self.v_lin)
         assert model.floating_base is not None
-        self.body = record_body(t, _substituted(model.floating_base.body, tree.sub))
+        self.body = bodies[0] if bodies is not None else record_body(t, _substituted(model.floating_base.body, tree.sub))
         self.roots = [i for i, j in enumerate(tree.joints) if j.parent < 0]
 
     def total_inertia(self) -> Inertia:
@@ -340,6 +342,20 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
     return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv))
 
 
+def regressor_forces(model: Model, q, qd, qdd, values: dict | None, tape: Tape, base: Inertia,
+                     bodies: list[Inertia]) -> list:
+    """The inverse dynamics (NV, at ``fext = 0``, without rotors and friction) recorded on
+    ``tape`` with the given inertias of the base (``base``, in its frame) and of the joints'
+    links (in their joint frames): the regressor's, whose inertias are symbols."""
+    ff = _FreeFlyer(model, q, qd, qdd, values, [], tape, (base, bodies))
+    ff.tree.velocities()
+    per = ff.newton_euler(True, True)
+    tau = list(per[:NV_BASE]) + [sp.S.Zero] * (len(qd) - NV_BASE)
+    for i, j in enumerate(ff.tree.joints):
+        tau[NV_BASE + j.coordinate] += j.multiplier * per[NV_BASE + i]
+    return [tape(e) for e in tau]
+
+
 def _external(ff: _FreeFlyer, frames: list, symbols: list, nv: int) -> sp.Matrix:
     """``J^T F + J_w^T M`` of the external forces (world-frame inputs), with the frames' Jacobians."""
     by_name = {name: (cols, joints) for name, _, _, cols, joints in frames}
@@ -369,4 +385,4 @@ def _kinematic_frames(ff: _FreeFlyer, frames: list, nv: int) -> tuple[KinematicF
     return tuple(out)
 
 
-__all__ = ["NQ_BASE", "NV_BASE", "free_flyer_program", "quaternion_rotation"]
+__all__ = ["NQ_BASE", "NV_BASE", "free_flyer_program", "quaternion_rotation", "regressor_forces"]

@@ -75,10 +75,13 @@ class _Tree:
     """The joints of a model on one tape, and the recursions over them (per joint, not per coordinate)."""
 
     def __init__(self, model: Model, q, qd, qdd, values: dict | None, force_symbols: list,
-                 regrouped: bool = False, varying: tuple = ()) -> None:
+                 regrouped: bool = False, varying: tuple = (), tape: Tape | None = None,
+                 bodies: list[Inertia] | None = None) -> None:
         self.model, self.values, self.q = model, values, q
         self.joints = joint_tree(model, values)
-        self.t = t = Tape([*q, *qd, *qdd, *force_symbols, *force_input_symbols(len(q)), *varying])
+        # (a given tape and bodies: the regressor's, the bodies' parameters as symbols)
+        self.t = t = tape if tape is not None else Tape([*q, *qd, *qdd, *force_symbols,
+                                                          *force_input_symbols(len(q)), *varying])
         #: the velocity of the base (the joints' parent -1) in its frame: zero unless it floats
         self.base_velocity: Spatial = _zero()
         self.gravity = [self.sub(v) for v in model.gravity]
@@ -88,7 +91,7 @@ class _Tree:
         # the regrouped bodies (same dynamics, fewer parameters) or the links' own (the regressor's)
         # (the links' bodies recorded first, from their parts where that is shorter, and each
         # parent's sum recorded as it grows: short, shared parameter-only entries)
-        own = [record_body(t, j.body) for j in self.joints]
+        own = list(bodies) if bodies is not None else [record_body(t, j.body) for j in self.joints]
         grouped = regroup(self.joints, self.gravity, [_body(b) for b in own], t) if regrouped else None
         self.bodies = [record_body(t, b) for b in grouped.bodies] if grouped else own
         self.dropped = list(grouped.dropped) if grouped else list(ZERO3)  # first moment dropped at the base

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..errors import DerivationError
+from ..model import Body
 from .derivatives import _Tangents
 from .lagrange import Dynamics, parameter_values
 from .recursions import _Tree
@@ -55,9 +56,12 @@ class Regressor:
     standard
         Their values as expressions of the model's parameters (numbers when fixed).
     links
-        Per body: the index of its link in ``model.links`` (bodies come first in ``pi``).
+        Per body: the index of its link in ``model.links`` (bodies come first in ``pi``; -1 a
+        floating base's body, the first).
     coordinates
         Per drive column after the bodies: ``(key, coordinate index)``.
+    floating_base
+        Whether the rows are a floating base's (NV, the base's six first; q of NQ entries).
     """
 
     tape: Tape
@@ -66,6 +70,7 @@ class Regressor:
     standard: tuple[sp.Expr, ...]
     links: tuple[int, ...]
     coordinates: tuple[tuple[str, int], ...]
+    floating_base: bool = False
 
     @property
     def symbols(self) -> tuple[sp.Symbol, ...]:
@@ -89,55 +94,59 @@ def _regressor(dyn: Dynamics) -> Regressor:
     if model.lagrangian is not None or not model.links:
         raise DerivationError(f"{model.source}: the regressor needs a kinematic tree (links), "
                               "not a free Lagrangian model")
-    if model.floating_base is not None:
-        raise DerivationError(f"{model.source}: floating_base: the regressor of a floating base is not derived yet")
     values = parameter_values(model) if dyn.fixed_parameters else None
-    n = dyn.dof
+    n = dyn.nv
     qdd = dyn.program.qdd
     tree = _Tree(model, dyn.q, dyn.qd, qdd, values, [])
-    tree.t = t = Tape([*dyn.q, *dyn.qd, *qdd], prefix="r")  # a clean tape: only what Y needs
-    tree.maps = [type(m)(t, j, dyn.q[j.coordinate]) for m, j in zip(tree.maps, tree.joints)]
-    tree.xd = [t(j.multiplier * dyn.qd[j.coordinate]) for j in tree.joints]
-    tree.xdd = [t(j.multiplier * qdd[j.coordinate]) for j in tree.joints]
-    tree.gravity = [t(g) for g in tree.gravity]
     names, standard, pis = [], [], []
+    base = model.floating_base
+    if base is not None:  # the base's body first (about the base frame's origin, in its axes)
+        if base.name in {j.name for j in tree.joints}:
+            raise DerivationError(f"{model.source}: floating_base: the base {base.name!r} is named as a joint; "
+                                  "the regressor's parameters would share names (rename the link)")
+        _standard(Body(tree.sub(base.body.mass), base.body.first_moment.applyfunc(tree.sub),
+                       base.body.inertia.applyfunc(tree.sub)), base.name, names, standard, pis)
     for joint in tree.joints:
-        b = joint.body
-        symbols = {k: sp.Symbol(f"_pi_{len(pis)}_{k}") for k in BODY_KEYS}
-        pis.extend(symbols[k] for k in BODY_KEYS)
-        names += [f"{k}_{joint.name}" for k in BODY_KEYS]
-        for k in BODY_KEYS:
-            if k in _INERTIA:
-                standard.append(b.inertia[_INERTIA[k]])
-            elif k == "M":
-                standard.append(b.mass)
-            else:
-                standard.append(b.first_moment["XYZ".index(k[1])])
+        _standard(joint.body, joint.name, names, standard, pis)
     inv = {v: k for k, v in _INERTIA.items()}
-    tree.bodies = [Inertia(pis[10 * i + 9], [pis[10 * i + 6], pis[10 * i + 7], pis[10 * i + 8]],
-                           tuple(pis[10 * i + BODY_KEYS.index(inv[tuple(sorted(ab))])] for ab in SYM))
-                   for i in range(len(tree.joints))]
-    tree.velocities()
-    tau_x = tree.newton_euler(True, True)
-    tau = [sp.S.Zero] * n
-    for i, j in enumerate(tree.joints):
-        tau[j.coordinate] += j.multiplier * tau_x[i]
-    tau = [t(e) for e in tau]
+    bodies = [Inertia(pis[10 * i + 9], [pis[10 * i + 6], pis[10 * i + 7], pis[10 * i + 8]],
+                      tuple(pis[10 * i + BODY_KEYS.index(inv[tuple(sorted(ab))])] for ab in SYM))
+              for i in range(len(pis) // 10)]
+    t = Tape([*dyn.q, *dyn.qd, *qdd], prefix="r")  # a clean tape: only what Y needs
+    if base is not None:
+        from .free_flyer import regressor_forces
+
+        tau = regressor_forces(model, dyn.q, dyn.qd, qdd, values, t, bodies[0], bodies[1:])
+    else:
+        tree.t = t
+        tree.maps = [type(m)(t, j, dyn.q[j.coordinate]) for m, j in zip(tree.maps, tree.joints)]
+        tree.xd = [t(j.multiplier * dyn.qd[j.coordinate]) for j in tree.joints]
+        tree.xdd = [t(j.multiplier * qdd[j.coordinate]) for j in tree.joints]
+        tree.gravity = [t(g) for g in tree.gravity]
+        tree.bodies = bodies
+        tree.velocities()
+        tau_x = tree.newton_euler(True, True)
+        tau = [sp.S.Zero] * n
+        for i, j in enumerate(tree.joints):
+            tau[j.coordinate] += j.multiplier * tau_x[i]
+        tau = [t(e) for e in tau]
     tangents = _Tangents(t)
     columns = [tangents.derivatives(tau, s) for s in pis]
     coords = []
+    first = n - model.dof  # the joints' first entry of qd (after a floating base's six)
     for c, drive in enumerate(model.drives):
         name = model.coordinates[c].name
         unit = [sp.S.Zero] * n
         rotor = tree.sub(drive.gear_ratio) ** 2 * tree.sub(drive.motor_inertia)
         viscous = tree.sub(drive.viscous + drive.gear_ratio ** 2 * drive.motor_viscous)
         coulomb = tree.sub(drive.coulomb)
-        for key, value, column in (("Ia", rotor, qdd[c]), ("Fv", viscous, dyn.qd[c]),
-                                   ("Fc", coulomb, sp.tanh(dyn.qd[c] / tree.sub(drive.coulomb_velocity)))):
+        k = first + c
+        for key, value, column in (("Ia", rotor, qdd[k]), ("Fv", viscous, dyn.qd[k]),
+                                   ("Fc", coulomb, sp.tanh(dyn.qd[k] / tree.sub(drive.coulomb_velocity)))):
             if sp.sympify(value) == 0:
                 continue
             col = list(unit)
-            col[c] = t(column)
+            col[k] = t(column)
             columns.append(col)
             names.append(f"{key}_{name}")
             standard.append(sp.sympify(value))
@@ -147,8 +156,23 @@ def _regressor(dyn: Dynamics) -> Regressor:
     leftover = set().union(*(sp.sympify(e).free_symbols for e in used)) & set(pis)
     if leftover:  # cannot happen for a linear recursion; a guard against a future change
         raise DerivationError(f"{model.source}: the regressor is not linear in {sorted(map(str, leftover))}")
-    return Regressor(t, Y, tuple(names), tuple(sp.sympify(e) for e in standard),
-                     tuple(range(len(tree.joints))), tuple(coords))
+    links = ((-1,) if base is not None else ()) + tuple(range(len(tree.joints)))
+    return Regressor(t, Y, tuple(names), tuple(sp.sympify(e) for e in standard), links, tuple(coords),
+                     base is not None)
+
+
+def _standard(b: Body, label: str, names: list, standard: list, pis: list) -> None:
+    """A body's ten standard parameters: their names, values and symbols appended."""
+    symbols = {k: sp.Symbol(f"_pi_{len(pis)}_{k}") for k in BODY_KEYS}
+    pis.extend(symbols[k] for k in BODY_KEYS)
+    names += [f"{k}_{label}" for k in BODY_KEYS]
+    for k in BODY_KEYS:
+        if k in _INERTIA:
+            standard.append(b.inertia[_INERTIA[k]])
+        elif k == "M":
+            standard.append(b.mass)
+        else:
+            standard.append(b.first_moment["XYZ".index(k[1])])
 
 
 __all__ = ["BODY_KEYS", "Regressor", "regressor"]
