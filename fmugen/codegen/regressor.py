@@ -20,7 +20,7 @@ def regressor_functions(dyn: Dynamics, config: CConfig = CConfig(),
                         prepared: Prepared | None = None) -> list[Function]:
     """``regressor`` and ``base_regressor`` of a kinematic tree (none for a free Lagrangian;
     reading the prepared parameters ``w`` when ``prepared``, which then learns their tape)."""
-    if dyn.model.lagrangian is not None or not dyn.model.links:
+    if dyn.model.lagrangian is not None or not (dyn.model.links or dyn.floating_base):
         return []
     reg = regressor(dyn)
     independent = base_columns(dyn)  # the structure only: the exact coefficients are not needed here

@@ -91,7 +91,7 @@ def regressor(dyn: Dynamics) -> Regressor:
 
 def _regressor(dyn: Dynamics) -> Regressor:
     model = dyn.model
-    if model.lagrangian is not None or not model.links:
+    if model.lagrangian is not None or not (model.links or model.floating_base):
         raise DerivationError(f"{model.source}: the regressor needs a kinematic tree (links), "
                               "not a free Lagrangian model")
     values = parameter_values(model) if dyn.fixed_parameters else None
