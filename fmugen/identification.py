@@ -36,6 +36,7 @@ import numpy as np
 from .derive import Dynamics, derive
 from .derive.base import base_of, stacked
 from .derive.regressor import regressor
+from .errors import ModelError
 from .model import Model
 
 #: Above this condition number of the stacked base regressor the fit is not to be trusted.
@@ -333,6 +334,9 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
     reg, base = regressor(dyn), base_of(dyn)
     values = {p.symbol: float(p.value) for p in dyn.model.parameters} if not dyn.fixed_parameters else {}
     q, qd, qdd, tau = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd, tau))
+    for label, x, size in (("q", q, dyn.nq), ("qd", qd, dyn.nv), ("qdd", qdd, dyn.nv), ("tau", tau, dyn.nv)):
+        if x.shape != (len(q), size):
+            raise ValueError(f"{label} must be {len(q)} x {size} (samples x entries), got shape {x.shape}")
     W = stacked(reg, (dyn.q, dyn.qd, dyn.program.qdd), values, (q, qd, qdd))[:, list(base.independent)]
     y = tau.reshape(-1)
     w = np.ones_like(tau) if weights is None else np.broadcast_to(np.asarray(weights, dtype=float), tau.shape)
@@ -368,7 +372,13 @@ def read_csv(path: str | Path, n: int, nq: int | None = None) -> tuple[np.ndarra
     data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=float)
     out = []
     for key in ("q", "qd", "qdd", "tau"):
-        cols = [header.index(f"{key}[{k}]") for k in range(1, (nq if key == "q" and nq else n) + 1)]
+        size = nq if key == "q" and nq else n
+        missing = [f"{key}[{k}]" for k in range(1, size + 1) if f"{key}[{k}]" not in header]
+        if missing:
+            raise ModelError(path, "header", f"no column {missing[0]} (the model needs {key}[1]..{key}[{size}]"
+                             + (": a floating base's q has its position and quaternion first" if nq and nq != n
+                                and key == "q" else "") + ")")
+        cols = [header.index(f"{key}[{k}]") for k in range(1, size + 1)]
         out.append(data[:, cols])
     return tuple(out)
 
