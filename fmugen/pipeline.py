@@ -177,11 +177,7 @@ def report(model_or_dynamics: ModelLike | str | Path, path: str | Path, latex: s
 
     if isinstance(model_or_dynamics, (str, Path)):
         model_or_dynamics = load_model(model_or_dynamics)
-    dyn = as_dynamics(model_or_dynamics)
-    if dyn.floating_base:  # (S of the quasi-velocities, and checks in NQ and NV: to do)
-        raise ModelError(dyn.model.source, "floating_base", "the report of a floating base is not made yet; "
-                         "fmugen info and fmugen c have its dynamics")
-    dyn = checked(dyn, check)
+    dyn = checked(as_dynamics(model_or_dynamics), check)
     html, tex = report_texts(dyn, latex is not None, base_parameters, pinocchio)
     written = [write_atomic(path, lambda f: f.write(html.encode("utf-8")))]
     if latex is not None:

@@ -129,6 +129,9 @@ def christoffel_symbols(M: sp.Matrix, q: tuple[sp.Symbol, ...]) -> list[tuple[tu
 
 def _velocity_block(dyn: Dynamics, M: Block) -> Block:
     S = dyn.program.outputs["S"]
+    if dyn.floating_base:  # no Christoffel symbols in the base-frame velocity (derive/free_flyer.py)
+        return _block(dyn, "S(q, v), with S v the Coriolis and centrifugal terms (Pinocchio's Coriolis matrix; "
+                      "v the base's velocity in its frame, then the joints')", "S", S)
     if M.full:
         # the symbols of the M shown, so that what is typeset is what the test re-derives
         Mx = sp.zeros(dyn.dof, dyn.dof)
@@ -168,6 +171,10 @@ def equations(dyn: Dynamics, base_parameters: bool | None = None, results: bool 
     model = dyn.model
     params = tuple((p.name, _number(p.value), p.unit, p.description) for p in model.parameters)
     coords = []
+    floating = model.floating_base
+    if floating is not None:  # its seven entries of q and six of v, first
+        coords.append(("base", "free flyer: q = position, quaternion x y z w; v = linear, angular velocity in "
+                       "the base frame", floating.name, "", ", ".join(_number(x) for x in floating.start)))
     for i, c in enumerate(model.coordinates):
         driven = [link.name for link in model.links if link.coordinate == i]
         coords.append((c.name, c.kind, ", ".join(driven), _limits(c), _number(c.start)))

@@ -10,7 +10,10 @@ number over seeded random states (the same states on every run, so a report is r
 - inverse dynamics (the Newton-Euler recursion of the tape) equal to ``M qdd + S qd + g``
   (largest difference relative to the torques; the friction ``f`` is the same term on both);
 - with Pinocchio importable and a URDF model whose joints are Pinocchio's, M and the inverse
-  dynamics against ``pin.crba`` and ``pin.rnea``.
+  dynamics against ``pin.crba`` and ``pin.rnea`` (a floating base: of its free-flyer model).
+
+A floating base's states have unit quaternions, its ``Mdot`` is taken along ``integrate(q, v h)``
+(the motion whose configuration rate is ``configuration_rate(q, v)``).
 """
 from __future__ import annotations
 
@@ -38,9 +41,19 @@ class Check:
 
 def _values(dyn: Dynamics, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict:
     values = {s: float(v) for s, v in dyn.defaults.items()} if not dyn.fixed_parameters else {}
-    for k in range(dyn.dof):
-        values[dyn.q[k]], values[dyn.qd[k]], values[dyn.program.qdd[k]] = q[:, k], qd[:, k], qdd[:, k]
+    for symbols, samples in ((dyn.q, q), (dyn.qd, qd), (dyn.program.qdd, qdd)):
+        values.update({s: samples[:, k] for k, s in enumerate(symbols)})
     return values
+
+
+def _moved(dyn: Dynamics, q: np.ndarray, qd: np.ndarray, h: float) -> np.ndarray:
+    """The configurations reached from ``q`` at the velocities ``qd`` after ``h`` (a floating
+    base's on its Lie group, as ``pinocchio.integrate``)."""
+    if not dyn.floating_base:
+        return q + h * qd
+    from ..derive.lie_group import integrate
+
+    return np.array([integrate(a, h * b, True) for a, b in zip(q, qd)])
 
 
 def _matrices(dyn: Dynamics, names: tuple[str, ...], values: dict, m: int) -> dict[str, np.ndarray]:
@@ -67,7 +80,7 @@ def checks(dyn: Dynamics, pinocchio: bool = True) -> tuple[Check, ...]:
     comparison with Pinocchio where it applies."""
     from ..derive.check import configurations
 
-    n, m = dyn.dof, STATES
+    n, m = dyn.nv, STATES
     rng = np.random.default_rng(SEED)
     q = configurations(dyn, m, SEED)
     qd, qdd = rng.uniform(-2, 2, (m, n)), rng.uniform(-3, 3, (m, n))
@@ -80,8 +93,8 @@ def checks(dyn: Dynamics, pinocchio: bool = True) -> tuple[Check, ...]:
     ratio = float(np.min(eig[:, 0] / eig[:, -1]))
     rows.append(Check("M positive definite", ratio, ratio > 0, "min λ_min(M) / λ_max(M)"))
     h = 1e-5
-    plus = _matrices(dyn, ("M",), _values(dyn, q + h * qd, qd, qdd), m)["M"]
-    minus = _matrices(dyn, ("M",), _values(dyn, q - h * qd, qd, qdd), m)["M"]
+    plus = _matrices(dyn, ("M",), _values(dyn, _moved(dyn, q, qd, h), qd, qdd), m)["M"]
+    minus = _matrices(dyn, ("M",), _values(dyn, _moved(dyn, q, qd, -h), qd, qdd), m)["M"]
     Mdot = (plus - minus) / (2 * h)
     N = Mdot - 2 * S
     skew = _relative(N + N.transpose(0, 2, 1), Mdot)
@@ -109,11 +122,11 @@ def _pinocchio(dyn: Dynamics, q, qd, qdd, M, tau) -> list[Check]:
     except ImportError:
         return []
     try:
-        pm = pin.buildModelFromUrdf(source)
+        pm = pin.buildModelFromUrdf(source, *((pin.JointModelFreeFlyer(),) if dyn.floating_base else ()))
     except Exception:  # noqa: BLE001 - a URDF Pinocchio cannot read is not compared
         return []
-    names = list(pm.names)[1:]
-    if pm.nq != dyn.dof or names != list(dyn.joint_names):
+    names = list(pm.names)[2 if dyn.floating_base else 1:]
+    if pm.nq != dyn.nq or names != list(dyn.joint_names):
         return []
     pm.gravity.linear = np.array([float(x.subs(dyn.defaults)) for x in dyn.model.gravity])
     data = pm.createData()
