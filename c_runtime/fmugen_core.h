@@ -275,7 +275,7 @@ typedef enum {
     FMUGEN_KIND_STATE,      /* x[index] of x = [q, qd]             (FMUGEN_ROLE_STATE) */
     FMUGEN_KIND_INPUT,      /* u[index + 1], then the force components (FMUGEN_ROLE_INPUT) */
     FMUGEN_KIND_PARAMETER,  /* model parameter index                (FMUGEN_ROLE_TUNABLE) */
-    FMUGEN_KIND_ENERGY,     /* T, U, E: index 0, 1, 2               (FMUGEN_ROLE_OUTPUT) */
+    FMUGEN_KIND_ENERGY,     /* T, U, E: index 0, 1, 2; a floating base's outputs from 3 (FMUGEN_ROLE_OUTPUT) */
     FMUGEN_KIND_DERIVATIVE, /* der(x[index])                        (FMUGEN_ROLE_DERIVATIVE) */
     FMUGEN_KIND_SOLVER,     /* solver.rtol, .atol, .max_step: 0, 1, 2 (FMUGEN_ROLE_FIXED) */
     FMUGEN_KIND_INTEGRATOR, /* the Enumeration solver.integrator */
@@ -307,6 +307,9 @@ int fmugen_integrator_known(long long value);
 const char *fmugen_integrator_name(int value);
 void fmugen_log_dynamics_failure(const fmugen_instance *inst, int code, double t);
 fmugen_status fmugen_compute_outputs(fmugen_instance *inst);
+/* ---- A floating base's outputs (fmugen_base.c): from the current q, qd, p into their slots
+ * (unchanged on failure); a fixed base has none (OK). ---- */
+fmugen_status fmugen_compute_base_outputs(fmugen_instance *inst);
 /* T, U, E of the state x = [q, qd] at time t (for messages) into out[0..2],
  * without touching the instance; logs and returns an error if not finite. */
 fmugen_status fmugen_outputs_at(const fmugen_instance *inst, const double x[], double t,

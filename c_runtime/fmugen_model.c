@@ -107,11 +107,15 @@ fmugen_status fmugen_outputs_at(const fmugen_instance *inst, const double x[], d
     return FMUGEN_STATUS_OK;
 }
 
-/* T, U, E from the current q, qd, p into their slots (unchanged on failure). */
+/* T, U, E (and a floating base's outputs) from the current q, qd, p into their slots (T, U, E
+ * unchanged on failure). */
 fmugen_status fmugen_compute_outputs(fmugen_instance *inst)
 {
     double out[3];
     fmugen_status status = fmugen_outputs_at(inst, &inst->r[FMUGEN_SLOT_Q], inst->time, out);
+    if (status <= FMUGEN_STATUS_WARNING) {
+        status = fmugen_worse(status, fmugen_compute_base_outputs(inst));
+    }
     if (status > FMUGEN_STATUS_WARNING) {
         return status;
     }

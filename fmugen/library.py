@@ -279,6 +279,32 @@ class Library:
 
         return difference(self._vec("q0", q0, self.nq), self._vec("q1", q1, self.nq), self.floating_base)
 
+    def _floating(self, what: str) -> None:
+        if not self.floating_base:
+            raise FmugenError(f"{self.name}: {what} is generated for a floating base only (--floating-base)")
+
+    def configuration_rate(self, q, v, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """The derivative of q along the velocity v (NQ entries): the base's position moves by
+        ``R(quat) v_b``, its quaternion (x y z w) by ``1/2 quat (x) (omega_b, 0)``, the joints by
+        their velocities; a floating base only."""
+        self._floating("configuration_rate")
+        args = [self._params(params), self._vec("q", q, self.nq), self._vec("v", v)]
+        return self._call("configuration_rate", args, [(self.nq,)])[0]
+
+    def center_of_mass(self, q, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """The whole robot's centre of mass in the world frame (m), as ``pinocchio.centerOfMass``;
+        a floating base only."""
+        self._floating("center_of_mass")
+        return self._call("center_of_mass", [self._params(params), self._vec("q", q, self.nq)], [(3,)])[0]
+
+    def centroidal_momentum(self, q, v, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """The centroidal momentum (6): linear momentum (kg.m/s), then the angular momentum about the
+        centre of mass (kg.m2/s), world axes, as ``pinocchio.computeCentroidalMomentum(...).vector``;
+        a floating base only."""
+        self._floating("centroidal_momentum")
+        args = [self._params(params), self._vec("q", q, self.nq), self._vec("v", v)]
+        return self._call("centroidal_momentum", args, [(6,)])[0]
+
     def energy(self, q, qd, params: Mapping[str, float] | None = None) -> tuple[float, float]:
         """Kinetic and potential energy (T, U)."""
         args = [self._params(params), self._vec("q", q, self.nq), self._vec("qd", qd)]

@@ -201,6 +201,8 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
 
         rate = configuration_rate(dyn.q, dyn.qd)
         outputs += [("configuration_rate", f"qdot[{k}]", rate[k]) for k in range(dyn.nq)]
+        outputs += [("center_of_mass", f"com[{k}]", out["com"][k]) for k in range(3)]
+        outputs += [("centroidal_momentum", f"h[{k}]", out["momentum"][k]) for k in range(6)]
 
     fext_slots = {w: f"fext[{j}]" for j, w in enumerate(dyn.inputs)}
     allowed = set(slots) | set(prog.qdd)
@@ -238,7 +240,12 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
          ("T", "U")),
         *((("configuration_rate", "derivative of the configuration along the velocity: qdot (NQ) = (R(quat) v_b, "
             "1/2 quat (x) (omega_b, 0), joint velocities), the quaternion x y z w (not normalised here)",
-            ("p", "q", "qd", "qdot"), ("qdot",)),) if dyn.floating_base else ()),
+            ("p", "q", "qd", "qdot"), ("qdot",)),
+           ("center_of_mass", "centre of mass of the whole robot in the world frame, com[3] (m)", ("p", "q", "com"),
+            ("com",)),
+           ("centroidal_momentum", "centroidal momentum h[6], world axes: the linear momentum (kg.m/s), then the "
+            "angular momentum about the centre of mass (kg.m2/s), as Pinocchio's computeCentroidalMomentum",
+            ("p", "q", "qd", "h"), ("h",))) if dyn.floating_base else ()),
     ]
     functions = []
     for fn, doc, args, outs in specs:

@@ -27,6 +27,11 @@ gravity ``g_b = R^T g`` (the model's gravity is in the world frame):
   of the base's body plus the roots' forces carried into the base frame.
 * forward dynamics: the articulated-body algorithm with the base as its root (a 6 x 6 solve,
   :class:`~fmugen.derive.articulated.FloatingRoot`).
+* centre of mass and centroidal momentum: ``c = p + R h / m``; the base rows of ``M v`` are the
+  whole robot's momentum in the base frame, linear ``L`` and angular ``K`` about the base's
+  origin (``dT/dv``; the rotors spin with their joints only and add nothing there), so the
+  momentum about the centre of mass is ``(R L, R (K - h / m x L))`` in world axes, as
+  Pinocchio's ``computeCentroidalMomentum``.
 * frames: the base-frame pose ``(R_l, x_l)`` and Jacobian of the fixed-base recursions, moved
   into the world: ``(R R_l, p + R x_l)``; the joints' columns turn by ``R``, the base's linear
   velocity ``e_k`` moves every point by ``R e_k`` and its angular velocity ``e_k`` turns the
@@ -273,8 +278,22 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
             vecs[name] = vec.applyfunc(t)
         return vecs
 
+    outputs.update(_centroidal(ff, total, outputs["M"], qd))
     outputs = DeferredOutputs(outputs, ("tau", "cg", "c"), newton_euler)
     return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv))
+
+
+def _centroidal(ff: _FreeFlyer, total: Inertia, M: sp.Matrix, qd) -> dict[str, sp.Matrix]:
+    """The centre of mass in the world (``com``, 3) and the centroidal momentum (``momentum``, 6:
+    linear, then angular about the centre of mass, world axes); see the module docstring."""
+    t, R = ff.t, ff.R
+    c = t.vector([h / total.m for h in total.h])  # in the base frame, from its origin
+    com = [t(p + x) for p, x in zip(ff.p, matvec(R, c))]
+    rows = [t(sum((M[r, k] * qd[k] for k in range(len(qd))), sp.S.Zero)) for r in range(NV_BASE)]
+    linear, angular = rows[0:3], rows[3:6]
+    about_com = t.vector([a - b for a, b in zip(angular, cross(c, linear))])
+    momentum = [*t.vector(matvec(R, linear)), *t.vector(matvec(R, about_com))]
+    return {"com": sp.Matrix(com), "momentum": sp.Matrix(momentum)}
 
 
 def _external(ff: _FreeFlyer, frames: list, symbols: list, nv: int) -> sp.Matrix:

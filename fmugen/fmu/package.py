@@ -37,8 +37,9 @@ DERIVATIVES_MAX_COORDINATES = 12
 FMU_FUNCTIONS = ("forward_dynamics", "energy")
 FMU_DERIVATIVE_FUNCTIONS = ("mass_matrix", "forward_dynamics_derivatives", "energy_derivatives",
                             "lagrangian_derivatives")
-#: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics).
-FMU_FLOATING_FUNCTIONS = ("configuration_rate",)
+#: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics),
+#: and the centre of mass and the momentum of its outputs.
+FMU_FLOATING_FUNCTIONS = ("configuration_rate", "center_of_mass", "centroidal_momentum")
 
 
 def fmu_code(derivatives: bool = True, floating_base: bool = False) -> CConfig:

@@ -1,7 +1,8 @@
 """The variable table: the one list from which the C enum, start values and XML are made.
 
 Input: :class:`~fmugen.derive.Dynamics`. Output: a tuple of :class:`Variable`, in value
-reference order: ``q``, ``qd``, ``u``, the parameters, ``T``, ``U``, ``E``, then the solver.
+reference order: ``q``, ``qd``, ``u``, the parameters, ``T``, ``U``, ``E`` (a floating base's
+outputs after them), the derivatives, then the solver.
 """
 from __future__ import annotations
 
@@ -160,6 +161,31 @@ _BASE_V = tuple((rate, force, kind, a) for rate, force, kind in (("m/s", "N", "l
                 for a in "xyz")
 
 
+#: A floating base's outputs, after E in this order: (name, slot key, unit, display unit, components,
+#: description of component ``{c}``). The C runtime fills each group from the slot of its first
+#: entry (``FMUGEN_SLOT_<key>``, c_runtime/fmugen_base.c); the roll-pitch-yaw is Pinocchio's
+#: ``rpy.matrixToRpy`` of the base's rotation.
+BASE_OUTPUTS = (
+    ("base.position", "BASE_POSITION", "m", None, "xyz", "position of the base's origin in the world, {c} (= q[{k}])"),
+    ("base.quaternion", "BASE_QUATERNION", None, None, "xyzw",
+     "orientation of the base: the unit quaternion's {c} (stored x y z w, Pinocchio's order), q[4..7] divided by "
+     "its norm"),
+    ("base.rpy", "BASE_RPY", "rad", "deg", ("roll", "pitch", "yaw"),
+     "orientation of the base: its {c} angle, R = Rz(yaw) Ry(pitch) Rx(roll) about the world's axes (URDF's rpy, "
+     "Pinocchio's rpy.matrixToRpy: roll and yaw in [-pi, pi], pitch in [-pi/2, pi/2])"),
+    ("base.velocity", "BASE_VELOCITY", "m/s", None, "xyz",
+     "velocity of the base's origin in the world frame, {c} (R(quat) qd[1..3])"),
+    ("base.angular_velocity", "BASE_ANGULAR_VELOCITY", "rad/s", None, "xyz",
+     "angular velocity of the base in the world frame, {c} (R(quat) qd[4..6])"),
+    ("com", "COM", "m", None, "xyz", "centre of mass of the whole robot in the world frame, {c}"),
+    ("momentum.linear", "MOMENTUM", "kg.m/s", None, "xyz",
+     "linear momentum of the whole robot (its mass times the centre of mass's velocity), world frame, {c}"),
+    ("momentum.angular", "ANGULAR_MOMENTUM", "kg.m2/s", None, "xyz",
+     "angular momentum of the whole robot about its centre of mass, world axes, {c} (Pinocchio's "
+     "computeCentroidalMomentum)"),
+)
+
+
 def _base_rows(add, base: FloatingBase) -> tuple[list, list, list]:
     """Add the base's q rows; return its qd, u and der(qd) rows' arguments for ``add``."""
     for k, ((axis, unit, what), start) in enumerate(zip(_BASE_Q, base.start), start=1):
@@ -226,6 +252,11 @@ def variable_table(dyn: Dynamics) -> tuple[Variable, ...]:
     add("T", "Real", "output", "continuous", None, None, "J", "kinetic energy (links and rotors)", "OUTPUT")
     add("U", "Real", "output", "continuous", None, None, "J", "potential energy", "OUTPUT")
     add("E", "Real", "output", "continuous", None, None, "J", "total energy T + U", "OUTPUT")
+    if base is not None:
+        for name, _, unit, display, components, what in BASE_OUTPUTS:
+            for k, c in enumerate(components, start=1):
+                add(f"{name}[{k}]", "Real", "output", "continuous", None, None, unit, what.format(c=c, k=k),
+                    "OUTPUT", display_unit=display)
     position = {v.name: i for i, v in enumerate(rows, start=1)}  # 1-based, as in the XML
     if base is not None:
         for k, (_, unit, _) in enumerate(_BASE_Q, start=1):
@@ -275,6 +306,12 @@ def dependencies(table: tuple[Variable, ...]) -> dict[str, list[int]]:
     deps = {"T": q + qd + params, "U": q + params, "E": q + qd + params}
     base = len(q) - len(qd)  # 1 for a floating base (7 entries of q, 6 of qd), else 0
     quaternion = q[QUATERNION:QUATERNION + 4]
+    if base:
+        of = {"base.position": q[0:3], "base.quaternion": quaternion, "base.rpy": quaternion,
+              "base.velocity": quaternion + qd[0:3], "base.angular_velocity": quaternion + qd[3:6],
+              "com": q + params, "momentum.linear": q + qd + params, "momentum.angular": q + qd + params}
+        for name, *_, components, _ in BASE_OUTPUTS:
+            deps.update({f"{name}[{k}]": of[name] for k in range(1, len(components) + 1)})
     for v in table:
         k = int(v.name[6:-2]) if v.name.startswith("der(q[") else 0
         if base and 1 <= k <= 3:  # R(quat) v_b
@@ -307,4 +344,6 @@ def slots(table: tuple[Variable, ...]) -> dict[str, int]:
         "NREAL": sum(1 for v in table if v.type == "Real"),
         "VR_INTEGRATOR": index["solver.integrator"],
         "VR_TIME": len(table),  # FMI 3's independent variable, after the table (not in FMI 2)
+        **({key: index[f"{name}[1]"] for name, key, *_ in BASE_OUTPUTS} if "base.position[1]" in index else {}),
+        **({"N_BASE_OUTPUTS": sum(len(c) for *_, c, _ in BASE_OUTPUTS)} if "base.position[1]" in index else {}),
     }
