@@ -53,9 +53,9 @@ static void rotate(const double R[9], const double *v, double *out)
 fmugen_status fmugen_compute_base_outputs(fmugen_instance *inst)
 {
 #ifdef FMUGEN_NV
-    double y[FMUGEN_N_BASE_OUTPUTS], R[9];
-    const double *q = &inst->r[FMUGEN_SLOT_Q], *v = &inst->r[FMUGEN_SLOT_QD];
-    const double *quat = q + FMUGEN_QUATERNION;
+    double y[FMUGEN_N_BASE_OUTPUTS], R[9], q[FMUGEN_NQ];
+    const double *v = &inst->r[FMUGEN_SLOT_QD];
+    const double *quat = &inst->r[FMUGEN_SLOT_Q + FMUGEN_QUATERNION];
     double norm = sqrt(quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3]);
     int k, rc;
 
@@ -64,10 +64,14 @@ fmugen_status fmugen_compute_base_outputs(fmugen_instance *inst)
                          "the base's quaternion is zero or not finite at t=%.9g", inst->time);
         return FMUGEN_STATUS_ERROR;
     }
-    memcpy(AT(FMUGEN_SLOT_BASE_POSITION), q, 3 * sizeof(double));
+    /* every output of the configuration with the unit quaternion (model exchange's states are
+     * off the unit sphere by the integrator's error) */
+    memcpy(q, &inst->r[FMUGEN_SLOT_Q], sizeof q);
     for (k = 0; k < 4; k++) {
-        AT(FMUGEN_SLOT_BASE_QUATERNION)[k] = quat[k] / norm;
+        q[FMUGEN_QUATERNION + k] = quat[k] / norm;
     }
+    memcpy(AT(FMUGEN_SLOT_BASE_POSITION), q, 3 * sizeof(double));
+    memcpy(AT(FMUGEN_SLOT_BASE_QUATERNION), q + FMUGEN_QUATERNION, 4 * sizeof(double));
     rotation(AT(FMUGEN_SLOT_BASE_QUATERNION), R);
     roll_pitch_yaw(R, AT(FMUGEN_SLOT_BASE_RPY));
     rotate(R, v, AT(FMUGEN_SLOT_BASE_VELOCITY));
