@@ -307,7 +307,7 @@ int fmugen_integrator_known(long long value);
 const char *fmugen_integrator_name(int value);
 void fmugen_log_dynamics_failure(const fmugen_instance *inst, int code, double t);
 fmugen_status fmugen_compute_outputs(fmugen_instance *inst);
-/* ---- A floating base's outputs (fmugen_base.c): from the current q, qd, p into their slots
+/* ---- A floating base's outputs (fmugen_model.c): from the current q, qd, p into their slots
  * (unchanged on failure); a fixed base has none (OK). ---- */
 fmugen_status fmugen_compute_base_outputs(fmugen_instance *inst);
 /* T, U, E of the state x = [q, qd] at time t (for messages) into out[0..2],

@@ -29,7 +29,7 @@ FMUGEN_CHECK(nu_covers_u, FMUGEN_NU >= NV);
 FMUGEN_CHECK(floating_sizes, FMUGEN_NQ == FMUGEN_NV + 1 && FMUGEN_QUATERNION >= 0 &&
                                  FMUGEN_QUATERNION + 4 <= FMUGEN_NQ);
 FMUGEN_CHECK(floating_without_derivatives, !FMUGEN_DERIVATIVES);
-/* its outputs (fmugen_base.c): one block after E, each group inside it */
+/* its outputs (fmugen_model.c): one block after E, each group inside it */
 FMUGEN_CHECK(base_outputs_after_energy, FMUGEN_SLOT_BASE_POSITION == FMUGEN_SLOT_ENERGY + 1);
 FMUGEN_CHECK(base_outputs_groups,
              FMUGEN_SLOT_BASE_QUATERNION == FMUGEN_SLOT_BASE_POSITION + 3 &&

@@ -163,7 +163,7 @@ _BASE_V = tuple((rate, force, kind, a) for rate, force, kind in (("m/s", "N", "l
 
 #: A floating base's outputs, after E in this order: (name, slot key, unit, display unit, components,
 #: description of component ``{c}``). The C runtime fills each group from the slot of its first
-#: entry (``FMUGEN_SLOT_<key>``, c_runtime/fmugen_base.c), all of them with q's quaternion divided
+#: entry (``FMUGEN_SLOT_<key>``, c_runtime/fmugen_model.c), all of them with q's quaternion divided
 #: by its norm; the roll-pitch-yaw is Pinocchio's ``rpy.matrixToRpy`` of the base's rotation.
 BASE_OUTPUTS = (
     ("base.position", "BASE_POSITION", "m", None, "xyz", "position of the base's origin in the world, {c} (= q[{k}])"),
