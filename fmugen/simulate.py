@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .run.case import Settings, check_names, check_start_values, read_inputs, run, settings
+from .run.case import Settings, base_pose_values, check_names, check_start_values, read_inputs, run, settings
 from .run.energy import EnergyBalance, EnergyResult, Layout, Probe
 from .run.fmi import Interface, Unpacked, unpack
 from .run.output import FORMATS, Progress, Thinned, check_target, plot, writer
@@ -124,7 +124,9 @@ def simulate(path: str | Path, stop_time: float | None = None, step: float | Non
         The experiment in seconds; ``step`` is the communication step (co-simulation) or the
         sampling interval (model exchange). Defaults: the FMU's DefaultExperiment.
     start_values
-        Variable names (``q[1]``, parameters, ``solver.rtol``) mapped to start values.
+        Variable names (``q[1]``, parameters, ``solver.rtol``) mapped to start values; a
+        floating base's FMU also takes ``base.position[k]`` and ``base.rpy[k]`` (roll, pitch,
+        yaw in rad), converted to q (:func:`fmugen.run.case.base_pose_values`).
     output_interval
         Interval of the rows written to ``output_file``, a multiple of ``step`` (default ``step``).
     input_file
@@ -163,7 +165,7 @@ def simulate(path: str | Path, stop_time: float | None = None, step: float | Non
     sink = instance = probe = None
     try:
         s = settings(fmu, start_time, stop_time, step, output_interval, interface)
-        values = dict(start_values or {})
+        values = base_pose_values(fmu, start_values or {})
         check_start_values(fmu, values)
         outputs = list(outputs) if outputs is not None else fmu.names("output")
         check_names(fmu, outputs, "outputs")

@@ -26,7 +26,7 @@ from contextlib import suppress
 from pathlib import Path
 
 from .errors import FmugenError
-from .run.case import OptionError, Settings, check_names, check_start_values, run, settings
+from .run.case import OptionError, Settings, base_pose_values, check_names, check_start_values, run, settings
 from .run.energy import EnergyBalance, Layout, Probe
 from .run.fmi import Interface, Unpacked, check_fmu_path, digest, unpack, unpack_bytes
 from .run.output import Progress
@@ -141,7 +141,7 @@ def run_cases(data: bytes, key: str, name: str, s: Settings, base: dict[str, flo
     record = [n for n in fmu.variables if n in set(outputs) | set(layout.record() if layout else ())]
     results = []
     for index, case in cases:
-        values = {**base, **case}
+        values = base_pose_values(fmu, {**base, **case})
         last: list[tuple] = []
         columns: list[tuple[str, ...]] = []
         balance = EnergyBalance(layout, probe, held_at_end=s.interface == "cs") if layout is not None else None
@@ -252,8 +252,9 @@ def _check(path: Path, case: dict[str, float], start_time, stop_time, step, inte
     try:
         s = settings(local, start_time, stop_time, step, None, interface)
         base = dict(start_values or {})
-        check_start_values(local, base)
-        check_start_values(local, case, "grid")
+        check_start_values(local, base_pose_values(local, base))
+        check_start_values(local, base_pose_values(local, case, "grid"), "grid")
+        base_pose_values(local, {**base, **case})  # (a grid's pose entry and a start value's state)
         outputs = list(outputs) if outputs is not None else local.names("output")
         check_names(local, outputs, "outputs")
         if energy and Layout.of(local) is None:

@@ -108,6 +108,49 @@ def check_names(fmu: Unpacked, names: Sequence[str], option: str, causalities: t
                                   f" (known: {', '.join(allowed[:12])}{', ...' if len(allowed) > 12 else ''})")
 
 
+#: Start values a floating base's FMU takes besides its own variables: the base's pose by the
+#: names of its outputs, converted to the states they set (:func:`base_pose_values`).
+BASE_POSE_STARTS = ("base.position", "base.rpy")
+
+
+def base_pose_values(fmu: Unpacked, values: Mapping[str, float], option: str = "start_values") -> dict[str, float]:
+    """``values`` with a floating base's pose entries replaced by the states they set:
+    ``base.position[k]`` is ``q[k]``; ``base.rpy[1..3]`` (roll, pitch, yaw in rad, URDF's
+    R = Rz(yaw) Ry(pitch) Rx(roll)) sets the quaternion ``q[4..7]``, the angles not given taken
+    from the FMU's start orientation. Refused in one line: on a fixed base's FMU, an index out of
+    range, and a pose entry given together with the state it sets."""
+    pose = {n: v for n, v in values.items() if n.split("[")[0] in BASE_POSE_STARTS}
+    if not pose:
+        return dict(values)
+    out = {n: v for n, v in values.items() if n not in pose}
+    first = next(iter(pose))
+    if "base.rpy[1]" not in fmu.variables:
+        raise OptionError(option, f"{first}: {fmu.path} has no floating base (base.position and base.rpy start "
+                                  "values are a floating base's)")
+    angles: dict[int, float] = {}
+    for name, value in pose.items():
+        group, _, index = name.partition("[")
+        k = int(index[:-1]) if index[:-1].isdigit() and index.endswith("]") else 0
+        if not 1 <= k <= 3:
+            raise OptionError(option, f"{name}: expected {group}[1], {group}[2] or {group}[3]")
+        if group == "base.position":
+            if f"q[{k}]" in out:
+                raise OptionError(option, f"{name}: the same start value as q[{k}]; give one of them")
+            out[f"q[{k}]"] = float(value)
+        else:
+            angles[k] = float(value)
+    if angles:
+        from ..model.base_pose import quaternion_rpy, rpy_quaternion
+
+        given = [f"q[{k}]" for k in range(4, 8) if f"q[{k}]" in out]
+        if given:
+            raise OptionError(option, f"base.rpy and {given[0]} both set the orientation; give one of them")
+        start = quaternion_rpy(*(float(fmu.variables[f"q[{k}]"].start) for k in range(4, 8)))
+        rpy = [angles.get(k, start[k - 1]) for k in (1, 2, 3)]
+        out.update({f"q[{k}]": x for k, x in zip(range(4, 8), rpy_quaternion(*rpy))})
+    return out
+
+
 def check_start_values(fmu: Unpacked, values: Mapping[str, float], option: str = "start_values") -> None:
     """Start values name parameters, inputs or states (whose start is the initial state); else
     an :class:`OptionError` about ``option`` (``start_values``, or ``grid`` for a sweep's)."""

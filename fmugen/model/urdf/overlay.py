@@ -45,6 +45,7 @@ from pathlib import Path
 
 from .. import expressions
 from ...errors import ModelError
+from ..base_pose import BASE_KEYS, read_base_table, start_state
 from ..bounds import finite_number
 from ..data import Experiment
 from ..experiment import START_KEYS, read_experiment
@@ -55,8 +56,6 @@ JOINT_KEYS = ("motor_inertia", "gear_ratio", "viscous", "motor_viscous", "coulom
 #: Keys of the ``[friction]`` table.
 FRICTION_KEYS = ("coulomb_velocity", "coulomb_velocity_linear")
 _TOP_KEYS = ("joints", "friction", "forces", "experiment", "base")
-#: Keys of the ``[base]`` table and their lengths.
-BASE_KEYS = {"position": 3, "rpy": 3, "quaternion": 4, "velocity": 3, "angular_velocity": 3}
 _FORCE_KEYS = ("link", "point", "moment")
 
 
@@ -87,13 +86,7 @@ class Overlay:
         (6) from the ``[base]`` table; refused for a fixed base."""
         if self.base and not floating:
             raise self.fail("base", "a [base] start state needs floating_base=True (--floating-base)")
-        quaternion = self.base.get("quaternion")
-        if "rpy" in self.base:
-            quaternion = rpy_quaternion(*self.base["rpy"])
-        position = self.base.get("position", (0.0, 0.0, 0.0))
-        start = (*position, *(quaternion or (0.0, 0.0, 0.0, 1.0)))
-        velocity = (*self.base.get("velocity", (0.0,) * 3), *self.base.get("angular_velocity", (0.0,) * 3))
-        return start, velocity
+        return start_state(self.base)
 
     def fail(self, field_: str, reason: str) -> ModelError:
         """An error about the overlay file."""
@@ -189,34 +182,6 @@ def read_overlay(path: Path) -> Overlay:
     return Overlay(path, joints, friction, tuple(forces), starts, experiment, _base(path, data.get("base", {})))
 
 
-def rpy_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
-    """The unit quaternion (x y z w) of URDF's ``rpy``: R = Rz(yaw) Ry(pitch) Rx(roll)."""
-    import math
-
-    cr, sr = math.cos(roll / 2), math.sin(roll / 2)
-    cp, sp_ = math.cos(pitch / 2), math.sin(pitch / 2)
-    cy, sy = math.cos(yaw / 2), math.sin(yaw / 2)
-    return (sr * cp * cy - cr * sp_ * sy, cr * sp_ * cy + sr * cp * sy, cr * cp * sy - sr * sp_ * cy,
-            cr * cp * cy + sr * sp_ * sy)
-
-
 def _base(path: Path, table: object) -> dict[str, tuple[float, ...]]:
-    """The ``[base]`` table: vectors of numbers, the quaternion of norm 1 (to 1e-9, then
-    normalised), not both ``rpy`` and ``quaternion``."""
-    import math
-
-    values = _table(path, "base", table, tuple(BASE_KEYS))
-    base = {}
-    for key, value in values.items():
-        if not isinstance(value, list) or len(value) != BASE_KEYS[key]:
-            raise ModelError(path, f"base.{key}", f"expected a list of {BASE_KEYS[key]} numbers")
-        base[key] = tuple(_number(path, f"base.{key}[{i}]", v, "any") for i, v in enumerate(value))
-    if "rpy" in base and "quaternion" in base:
-        raise ModelError(path, "base.quaternion", "give the orientation once: rpy or quaternion, not both")
-    if "quaternion" in base:
-        norm = math.sqrt(sum(x * x for x in base["quaternion"]))
-        if abs(norm - 1.0) > 1e-9:
-            raise ModelError(path, "base.quaternion", f"must be a unit quaternion x y z w, its norm is {norm:.12g}")
-        base["quaternion"] = tuple(x / norm for x in base["quaternion"])
-    return base
-
+    """The ``[base]`` table (:func:`~fmugen.model.base_pose.read_base_table`)."""
+    return read_base_table(path, "base", _table(path, "base", table, tuple(BASE_KEYS)))
