@@ -90,6 +90,9 @@ def load_model(path: str | Path, **options: object) -> Model:
     if suffix == ".toml":
         from .toml import read_toml_model
 
+        if "floating_base" in options:
+            raise ModelError(path, "floating_base", "a TOML model says it in the file: floating_base = true in "
+                                                    "[model] and a [base] table with the base's body")
         if options:
             raise ModelError(path, "", f"unknown option(s) for a TOML model: {sorted(options)}")
         return read_toml_model(path)

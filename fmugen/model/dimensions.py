@@ -152,6 +152,24 @@ def check_field(source: str | Path, field: str, expr: sp.Expr, need: str,
                                         f"convert units, declare {quantity} in {si!r}")
 
 
+def _body_fields(f: str, table: dict) -> list[tuple[str, object, str]]:
+    """The mass, centre of mass and inertia fields of a link's or the floating base's table."""
+    out: list[tuple[str, object, str]] = [(f"{f}.mass", table["mass"], "mass")]
+    out += [(f"{f}.com[{j}]", v, "length") for j, v in enumerate(table.get("com", []))]
+    spec = table["inertia"]
+    if isinstance(spec, dict) and "shape" in spec:
+        for key, value in spec.items():
+            if key == "size":
+                out += [(f"{f}.inertia.size[{j}]", v, "length") for j, v in enumerate(value)]
+            elif key not in ("shape", "axis"):
+                out.append((f"{f}.inertia.{key}", value, "length"))
+    elif isinstance(spec, dict):
+        out += [(f"{f}.inertia.{k}", v, "inertia") for k, v in spec.items()]
+    else:
+        out += [(f"{f}.inertia[{r}][{c}]", v, "inertia") for r, row in enumerate(spec) for c, v in enumerate(row)]
+    return out
+
+
 def _fields(data: dict) -> list[tuple[str, object, str]]:
     """(field, raw value, kind) of every checked field of a model file."""
     out: list[tuple[str, object, str]] = []
@@ -163,19 +181,7 @@ def _fields(data: dict) -> list[tuple[str, object, str]]:
         revolute = link.get("joint") == "revolute"
         out += [(f"{f}.{k}", link[k], "length") for k in ("a", "d") if k in link]
         out += [(f"{f}.{k}", link[k], "angle") for k in ("alpha", "theta") if k in link]
-        out.append((f"{f}.mass", link["mass"], "mass"))
-        out += [(f"{f}.com[{j}]", v, "length") for j, v in enumerate(link.get("com", []))]
-        spec = link["inertia"]
-        if isinstance(spec, dict) and "shape" in spec:
-            for key, value in spec.items():
-                if key == "size":
-                    out += [(f"{f}.inertia.size[{j}]", v, "length") for j, v in enumerate(value)]
-                elif key not in ("shape", "axis"):
-                    out.append((f"{f}.inertia.{key}", value, "length"))
-        elif isinstance(spec, dict):
-            out += [(f"{f}.inertia.{k}", v, "inertia") for k, v in spec.items()]
-        else:
-            out += [(f"{f}.inertia[{r}][{c}]", v, "inertia") for r, row in enumerate(spec) for c, v in enumerate(row)]
+        out += _body_fields(f, link)
         if "inertia" in link.get("motor", {}):
             out.append((f"{f}.motor.inertia", link["motor"]["inertia"], "inertia"))
         friction = link.get("friction", {})
@@ -188,6 +194,8 @@ def _fields(data: dict) -> list[tuple[str, object, str]]:
             out.append((f"{f}.start", link["start"], "angle" if revolute else "length"))
         if "start_velocity" in link:
             out.append((f"{f}.start_velocity", link["start_velocity"], "angular_velocity" if revolute else "velocity"))
+    if isinstance(data.get("base"), dict):
+        out += _body_fields("base", data["base"])
     for name, spec in data.get("forces", {}).items():
         out += [(f"forces.{name}.point[{j}]", v, "length") for j, v in enumerate(spec.get("point", []))]
     lagrangian = data.get("lagrangian", {})

@@ -1,4 +1,4 @@
-"""The TOML model reader: declared parameters, a DH chain or a free Lagrangian.
+"""The TOML model reader: declared parameters, a DH chain (bolted down or on a floating base) or a free Lagrangian.
 
 Input: a path to a ``.toml`` model file. Output: a validated :class:`~fmugen.model.Model`, or a
 :class:`~fmugen.errors.ModelError` naming the file, the field and the reason.
@@ -15,7 +15,9 @@ import sympy as sp
 from . import expressions, inertia
 from ..errors import ModelError
 from .bounds import finite_number, finite_value
-from .data import Body, Coordinate, Drive, ExternalForce, Frame, Lagrangian, Link, Model, Parameter, coordinate_symbols
+from .base_pose import BASE_KEYS, read_base_table, start_state
+from .data import (Body, Coordinate, Drive, ExternalForce, FloatingBase, Frame, Lagrangian, Link, Model, Parameter,
+                   coordinate_symbols)
 from .dimensions import check_dimensions
 from .experiment import START_KEYS, read_experiment
 from .names import c_stem, is_identifier, is_reserved
@@ -26,7 +28,9 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-_MODEL_KEYS = {"name", "description", "gravity", "dh_convention", "reference"}
+_MODEL_KEYS = {"name", "description", "gravity", "dh_convention", "reference", "floating_base"}
+#: Keys of the ``[base]`` table of a floating base: its body (as a link's) and its start state.
+_BASE_BODY_KEYS = {"name", "mass", "com", "inertia", "inertia_about", "inertia_check", "description"}
 _PARAMETER_KEYS = {"value", "unit", "description"}
 _LINK_KEYS = {
     "name", "joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "inertia_about",
@@ -200,6 +204,34 @@ class _Reader:
             tensor = tensor - inertia.steiner(mass, com)
         return tensor, False
 
+    def body(self, field: str, table: dict) -> Body:
+        """A body from ``mass``, ``com``, ``inertia`` (and ``inertia_about``, ``inertia_check``) of a
+        link's or the floating base's table, checked at the parameter defaults."""
+        mass = self.expr(f"{field}.mass", table["mass"])
+        mass_value = self.number(f"{field}.mass", mass)
+        if mass_value <= 0:
+            raise self.fail(
+                f"{field}.mass", f"mass must be positive, got {mass_value:g}" + self.at_defaults(mass)
+            )
+        com = self.vector(f"{field}.com", table.get("com", [0, 0, 0]))
+        tensor, allow_rod = self.inertia_of(field, table, mass)
+        # xreplace of the tensor's own symbols: subs against every parameter of a long chain
+        # was most of the load time (bench/RESULTS.md, "Inertia checks at load time")
+        values = {s: self.defaults[s] for s in tensor.free_symbols if s in self.defaults}
+        numeric = np.array(tensor.xreplace(values).evalf(), dtype=float)
+        check = table.get("inertia_check", "physical")
+        if check not in ("physical", "definite"):
+            raise self.fail(f"{field}.inertia_check", f"{check!r} is not 'physical' or 'definite'")
+        problem = inertia.inertia_problem(
+            numeric, allow_singular_axis=allow_rod, triangle=check == "physical"
+        )
+        if problem:
+            raise self.fail(f"{field}.inertia", problem + " with the default parameter values")
+        body = Body.from_com(mass, com, tensor)
+        for value in [*body.first_moment, *body.inertia]:  # m c and I_c + m (c'c E - c c')
+            self.number(f"{field}.com", value, "with this centre of mass, the inertia about the link origin")
+        return body
+
     def link(self, index: int, table: object, convention: str) -> tuple[Link, Drive]:
         field = f"links[{index}]"
         link = self.check_keys(field, table, _LINK_KEYS, {"joint", "mass", "inertia"})
@@ -210,26 +242,7 @@ class _Reader:
         if joint not in ("revolute", "prismatic"):
             raise self.fail(f"{field}.joint", f"unknown joint type {joint!r} (expected revolute or prismatic)")
         a, alpha, d, theta = (self.expr(f"{field}.{k}", link.get(k, 0)) for k in ("a", "alpha", "d", "theta"))
-        mass = self.expr(f"{field}.mass", link["mass"])
-        mass_value = self.number(f"{field}.mass", mass)
-        if mass_value <= 0:
-            raise self.fail(
-                f"{field}.mass", f"mass must be positive, got {mass_value:g}" + self.at_defaults(mass)
-            )
-        com = self.vector(f"{field}.com", link.get("com", [0, 0, 0]))
-        tensor, allow_rod = self.inertia_of(field, link, mass)
-        # xreplace of the tensor's own symbols: subs against every parameter of a long chain
-        # was most of the load time (bench/RESULTS.md, "Inertia checks at load time")
-        values = {s: self.defaults[s] for s in tensor.free_symbols if s in self.defaults}
-        numeric = np.array(tensor.xreplace(values).evalf(), dtype=float)
-        check = link.get("inertia_check", "physical")
-        if check not in ("physical", "definite"):
-            raise self.fail(f"{field}.inertia_check", f"{check!r} is not 'physical' or 'definite'")
-        problem = inertia.inertia_problem(
-            numeric, allow_singular_axis=allow_rod, triangle=check == "physical"
-        )
-        if problem:
-            raise self.fail(f"{field}.inertia", problem + " with the default parameter values")
+        body = self.body(field, link)
         motor = self.check_keys(f"{field}.motor", link.get("motor", {}), _MOTOR_KEYS)
         friction = self.check_keys(f"{field}.friction", link.get("friction", {}), _FRICTION_KEYS)
         extras = {
@@ -251,10 +264,18 @@ class _Reader:
             self.number(f"{field}.motor.gear_ratio", value, what)
         z = sp.Matrix([0, 0, 1])
         origin, offset = dh_frames(convention, joint, a, alpha, d, theta)
-        body = Body.from_com(mass, com, tensor)
-        for value in [*body.first_moment, *body.inertia]:  # m c and I_c + m (c'c E - c c')
-            self.number(f"{field}.com", value, "with this centre of mass, the inertia about the link origin")
         return Link(name, joint, index - 1, origin, z, offset, body, index), Drive(**extras)
+
+    def floating_base(self, table: object) -> FloatingBase:
+        """``[base]``: the floating base's body (mass, com, inertia as a link's, in the base frame,
+        where the first DH joint sits) and its start state (as an overlay's ``[base]``)."""
+        spec = self.check_keys("base", table, _BASE_BODY_KEYS | set(BASE_KEYS), {"mass", "inertia"})
+        name = spec.get("name", "base")
+        if not isinstance(name, str) or not is_identifier(name):
+            raise self.fail("base.name", f"{name!r} is not a valid name")
+        body = self.body("base", spec)
+        start = read_base_table(self.path, "base", {k: v for k, v in spec.items() if k in BASE_KEYS})
+        return FloatingBase(name, body, *start_state(start))
 
     def forces(self, table: object, link_names: list[str]) -> tuple[ExternalForce, ...]:
         """``[forces.<name>]``: points of links where an external force (and moment) acts."""
@@ -357,7 +378,8 @@ def read_toml_model(path: Path) -> Model:
     """Read and validate a TOML model file (see docs/model-files.md)."""
     reader = _Reader(path)
     data = load_toml(path)
-    reader.check_keys("", data, {"model", "parameters", "links", "lagrangian", "forces", "experiment"}, {"model"})
+    reader.check_keys("", data, {"model", "parameters", "links", "lagrangian", "forces", "experiment", "base"},
+                      {"model"})
     head = reader.check_keys("model", data["model"], _MODEL_KEYS)
     name = head.get("name", path.stem)
     if not is_identifier(name):
@@ -375,6 +397,16 @@ def read_toml_model(path: Path) -> Model:
     if "links" not in data and "lagrangian" not in data:
         raise reader.fail("", "no mechanics: a model needs [[links]] (a DH chain) or [lagrangian]")
     metadata = {"reference": str(head["reference"])} if "reference" in head else {}
+    floating = head.get("floating_base", False)
+    if not isinstance(floating, bool):
+        raise reader.fail("model.floating_base", f"expected true or false, got {floating!r}")
+    if floating and "lagrangian" in data:
+        raise reader.fail("model.floating_base", "a [lagrangian] model gives T and U in its own coordinates: it has "
+                                                 "no base to free (give [[links]] and [base])")
+    if floating and "base" not in data:
+        raise reader.fail("base", "missing: a floating base needs [base] with its body's mass and inertia")
+    if "base" in data and not floating:
+        raise reader.fail("base", "a [base] table needs floating_base = true in [model]")
     experiment = read_experiment(path, data.get("experiment", {}))
     if "links" in data:
         if "dh_convention" not in head:
@@ -397,9 +429,10 @@ def read_toml_model(path: Path) -> Model:
         coords = tuple(Coordinate(l.name, l.joint, **reader.starts(f"links[{i}]", t))
                        for i, (l, t) in enumerate(zip(links, data["links"])))
         forces = reader.forces(data.get("forces", {}), [l.name for l in links])
+        base = reader.floating_base(data["base"]) if floating else None
         check_dimensions(path, data, parameters)
         return Model(name, description, str(path), parameters, coords, gravity, links=links,
-                     drives=drives, forces=forces, metadata=metadata, experiment=experiment)
+                     drives=drives, forces=forces, metadata=metadata, experiment=experiment, floating_base=base)
     if "gravity" in head or "dh_convention" in head:
         raise reader.fail("model.gravity" if "gravity" in head else "model.dh_convention",
                           "not used by a [lagrangian] model (write gravity into the potential)")
