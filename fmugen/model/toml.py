@@ -16,8 +16,9 @@ from . import expressions, inertia
 from ..errors import ModelError
 from .bounds import finite_number, finite_value
 from .base_pose import BASE_KEYS, read_base_table, start_state
-from .data import (Body, Coordinate, Drive, ExternalForce, FloatingBase, Frame, Lagrangian, Link, Model, Parameter,
+from .data import (Body, Coordinate, Drive, ExternalForce, FloatingBase, Lagrangian, Link, Model, Parameter,
                    coordinate_symbols)
+from .dh import dh_frames
 from .dimensions import check_dimensions
 from .experiment import START_KEYS, read_experiment
 from .names import c_stem, is_identifier, is_reserved
@@ -331,32 +332,6 @@ class _Reader:
             self.expr(f"lagrangian.forces.{c.name}", forces_decl.get(c.name, 0), names) for c in coords
         ])
         return tuple(coords), Lagrangian(kinetic, potential, forces)
-
-
-def dh_frames(convention: str, joint: str, a: sp.Expr, alpha: sp.Expr, d: sp.Expr, theta: sp.Expr) -> tuple[Frame, Frame]:
-    """The fixed frames around a DH joint's motion (see :class:`~fmugen.model.Link`).
-
-    Standard DH: ``A = Rz(theta + q) Tz(d) Tx(a) Rx(alpha)`` for a revolute joint (``d + q`` for
-    a prismatic one): the motion about the parent's z comes first. Modified DH (Craig):
-    ``A = Rx(alpha) Tx(a) Rz(theta) Tz(d)`` with the motion last.
-    """
-    rest = Frame(rot_z(theta), sp.Matrix([0, 0, d])).then(Frame(rot_x(alpha), sp.Matrix([a, 0, 0])))
-    if convention == "standard":
-        return Frame.identity(), rest
-    before = Frame(rot_x(alpha), sp.Matrix([a, 0, 0])).then(Frame(rot_z(theta), sp.Matrix([0, 0, d])))
-    return before, Frame.identity()
-
-
-def rot_x(angle: sp.Expr) -> sp.Matrix:
-    """Rotation about x."""
-    c, s = sp.cos(angle), sp.sin(angle)
-    return sp.Matrix([[1, 0, 0], [0, c, -s], [0, s, c]])
-
-
-def rot_z(angle: sp.Expr) -> sp.Matrix:
-    """Rotation about z."""
-    c, s = sp.cos(angle), sp.sin(angle)
-    return sp.Matrix([[c, -s, 0], [s, c, 0], [0, 0, 1]])
 
 
 def load_toml(path: Path, what: str = "file") -> dict:
