@@ -177,9 +177,12 @@ PANDA_LOCK = {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
 
 @lru_cache(maxsize=None)
 def robot_dynamics(name: str, fixed_parameters: bool = False) -> fmugen.Dynamics:
-    """A bundled model, or ``"panda"`` (tests/data/panda.urdf, fingers locked), derived once."""
+    """A bundled model, ``"panda"`` (tests/data/panda.urdf, fingers locked) or ``"quadruped_fb"``
+    (tests/data/quadruped.urdf on a floating base), derived once."""
     if name == "panda":
         model = fmugen.load_model(PANDA_URDF, lock=PANDA_LOCK)
+    elif name == "quadruped_fb":
+        model = fmugen.load_model(DATA / "quadruped.urdf", floating_base=True)
     else:
         model = fmugen.load_model(MODELS / f"{name}.toml")
     return fmugen.derive(model, fixed_parameters=fixed_parameters)

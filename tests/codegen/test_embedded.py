@@ -1,6 +1,6 @@
 """The generated C on the target: bare-metal Cortex-M4F (float) and Cortex-M7 (double) under QEMU.
 
-For the PUMA 560 and the Panda the C is cross-compiled with Debian's gcc-arm-none-eabi and
+For the PUMA 560, the Panda and a quadruped on a floating base the C is cross-compiled with Debian's gcc-arm-none-eabi and
 newlib (float: ``-mfpu=fpv4-sp-d16``, double: ``-mfpu=fpv5-d16``, both ``-mfloat-abi=hard``),
 linked with tests/embedded/ (vector table, reset handler that enables the FPU, linker script)
 and run under qemu-system-arm (``mps2-an386``, ``mps2-an500``); results come back through
@@ -21,11 +21,13 @@ from conftest import STRICT_FLOAT_C, TESTS, missing, relative, robot_dynamics
 sys.path.insert(0, str(TESTS / "embedded"))
 import harness  # noqa: E402
 
-ROBOTS = ("puma560", "panda")
+#: Two arms and a quadruped on a floating base (q of NQ = 7 + n entries with its quaternion, the
+#: rest of NV = 6 + n; besides M, g, ID, FD and the frames also h = c + g).
+ROBOTS = ("puma560", "panda", "quadruped_fb")
 #: max|target - host| / max|host| per state: float results (the issue's bounds) and double;
 #: for "frames", R, x and J of every frame, max|target - host| (their entries are of order 1).
-TOLERANCE = {"float": {"M": 1e-5, "g": 1e-5, "ID": 1e-5, "FD": 1e-3, "frames": 1e-5},
-             "double": {"M": 1e-12, "g": 1e-12, "ID": 1e-12, "FD": 1e-12, "frames": 1e-12}}
+TOLERANCE = {"float": {"M": 1e-5, "g": 1e-5, "h": 1e-5, "ID": 1e-5, "FD": 1e-3, "frames": 1e-5},
+             "double": {"M": 1e-12, "g": 1e-12, "h": 1e-12, "ID": 1e-12, "FD": 1e-12, "frames": 1e-12}}
 DOUBLE_LIBM = frozenset("sin cos tan sqrt tanh exp log pow atan2 asin acos sinh cosh fabs sincos".split())
 #: The soft-float double routines of the ARM run-time ABI that an M4F would need for double code.
 SOFT_DOUBLE = ("__aeabi_d", "__aeabi_f2d", "__aeabi_i2d", "__aeabi_ui2d", "__aeabi_l2d")
@@ -84,7 +86,7 @@ def test_target_agrees_with_the_host_double_build(robot, target, runs, robot_lib
     lib = robot_library(robot)
     precision = harness.TARGETS[target].precision
     assert set(run.status.values()) == {0}, run.output
-    worst = dict.fromkeys(TOLERANCE[precision], 0.0)
+    worst = {k: 0.0 for k in TOLERANCE[precision] if k != "h" or lib.floating_base}
     conditions = []
     nf = lib.n_external
     for k in range(len(states.q)):
@@ -92,6 +94,8 @@ def test_target_agrees_with_the_host_double_build(robot, target, runs, robot_lib
         fext = states.fext[k] if nf else None
         host = {"M": lib.M(q).ravel(), "g": lib.g(q), "ID": lib.inverse_dynamics(q, qd, qdd, fext=fext),
                 "FD": lib.forward_dynamics(q, qd, u, fext=fext)}
+        if lib.floating_base:
+            host["h"] = lib.c(q, qd) + lib.g(q)
         conditions.append(np.linalg.cond(lib.M(q)))
         for key, value in host.items():
             worst[key] = max(worst[key], relative(run.values[key, k], value))

@@ -81,13 +81,19 @@ class States:
 
     @staticmethod
     def random(dyn: fmugen.Dynamics, count: int, seed: int) -> "States":
+        """Uniform draws; a floating base's q has a random unit quaternion (unit in double to
+        float32's round-off: the functions read the quaternion as it is, on either side)."""
         rng = np.random.default_rng(seed)
-        n, nf = dyn.dof, len(dyn.inputs)
+        nq, nv, nf = dyn.nq, dyn.nv, len(dyn.inputs)
 
         def draw(scale: float, width: int) -> np.ndarray:
             return rng.uniform(-scale, scale, (count, width)).astype(np.float32).astype(float)
 
-        return States(draw(2.5, n), draw(1.5, n), draw(4.0, n), draw(20.0, n), draw(10.0, nf))
+        q = draw(2.5, nq)
+        if dyn.floating_base:
+            quat = rng.normal(size=(count, 4))
+            q[:, 3:7] = (quat / np.linalg.norm(quat, axis=1, keepdims=True)).astype(np.float32)
+        return States(q, draw(1.5, nv), draw(4.0, nv), draw(20.0, nv), draw(10.0, nf))
 
 
 @dataclass
@@ -133,7 +139,8 @@ def harness_header(dyn: fmugen.Dynamics, states: States, precision: str, repeat:
         f"/* harness_model.h - {name} for main.c (written by harness.py) */",
         f'#include "{name}_dynamics.h"',
         f"typedef {name}_real real;",
-        f"#define NQ {name.upper()}_NQ",
+        f"#define NQ {name.upper()}_NQ /* entries of q */",
+        f"#define NV {name.upper()}_NV /* of qd, qdd, u and the results */" if dyn.floating_base else "#define NV NQ",
         f"#define NP {name.upper()}_NP",
         f"#define NCASES {len(states.q)}",
         f"#define REPEAT {repeat}",
@@ -147,6 +154,8 @@ def harness_header(dyn: fmugen.Dynamics, states: States, precision: str, repeat:
         f"#define INVERSE_DYNAMICS(w, q, qd, qdd, fext, tau) {name}_inverse_dynamics_prepared(w, q, qd, qdd{fext}, tau)",
         f"#define FORWARD_DYNAMICS {name}_forward_dynamics_prepared",
     ]
+    if dyn.floating_base:  # h = c + g, a floating base's velocity and gravity terms (main.c adds them)
+        lines.append(f"#define CORIOLIS {name}_coriolis_prepared")
     if frames:
         lines += [f"#define FRAME_POSE {name}_frame_pose_prepared",
                   f"#define FRAME_JACOBIAN {name}_frame_jacobian_prepared"]

@@ -3,7 +3,7 @@
  * harness_model.h (written by harness.py) includes the model's header and defines the model's
  * function names, the states (exact float values, as hex literals) and REPEAT. It prepares the
  * parameters once and calls the *_prepared functions, as a controller would. For each state
- * k this prints one line per result, "<name> <k> <status> <hex of the result's bytes>", then
+ * k this prints one line per result (with CORIOLIS, a floating base's, also "h", c + g), "<name> <k> <status> <hex of the result's bytes>", then
  * per function "count stack <name> <bytes of stack the call used, libm included>" and
  * "count <name> <timer ticks of REPEAT calls>", with the ticks of an empty loop
  * ("count empty") and of CALIBRATION and 2 CALIBRATION nop instructions ("count nop", "count
@@ -24,7 +24,10 @@
 
 static real p[NP + 1];
 static PREPARED w; /* p prepared once (PREPARE), read by every call */
-static real out[6 * NQ > NQ * NQ ? 6 * NQ : NQ * NQ];
+static real out[6 * NV > NV * NV ? 6 * NV : NV * NV];
+#ifdef CORIOLIS
+static real c[NV];
+#endif
 #if NFRAMES > 0
 static real rotation[9];
 #endif
@@ -150,16 +153,26 @@ int main(void)
     DEFAULT_PARAMETERS(p);
     (void)PREPARE(p, &w); /* cannot fail: p and w are this file's */
     for (k = 0; k < NCASES; ++k) {
-        report("M", k, MASS_MATRIX(&w, Q[k], out), out, NQ * NQ * sizeof(real));
-        report("g", k, GRAVITY(&w, Q[k], out), out, NQ * sizeof(real));
-        report("ID", k, INVERSE_DYNAMICS(&w, Q[k], QD[k], QDD[k], FEXT[k], out), out, NQ * sizeof(real));
-        report("FD", k, FORWARD_DYNAMICS(&w, Q[k], QD[k], U[k], out), out, NQ * sizeof(real));
+        report("M", k, MASS_MATRIX(&w, Q[k], out), out, NV * NV * sizeof(real));
+        report("g", k, GRAVITY(&w, Q[k], out), out, NV * sizeof(real));
+#ifdef CORIOLIS
+        {
+            int i, status = CORIOLIS(&w, Q[k], QD[k], c);
+            status = status ? status : GRAVITY(&w, Q[k], out);
+            for (i = 0; i < NV; ++i) {
+                out[i] += c[i];
+            }
+            report("h", k, status, out, NV * sizeof(real));
+        }
+#endif
+        report("ID", k, INVERSE_DYNAMICS(&w, Q[k], QD[k], QDD[k], FEXT[k], out), out, NV * sizeof(real));
+        report("FD", k, FORWARD_DYNAMICS(&w, Q[k], QD[k], U[k], out), out, NV * sizeof(real));
 #if NFRAMES > 0
         for (f = 0; f < NFRAMES; ++f) {
             int status = FRAME_POSE(&w, Q[k], f, rotation, out);
             report("R", k * NFRAMES + f, status, rotation, sizeof rotation);
             report("x", k * NFRAMES + f, status, out, 3 * sizeof(real));
-            report("J", k * NFRAMES + f, FRAME_JACOBIAN(&w, Q[k], f, out), out, 6 * NQ * sizeof(real));
+            report("J", k * NFRAMES + f, FRAME_JACOBIAN(&w, Q[k], f, out), out, 6 * NV * sizeof(real));
         }
 #endif
     }
