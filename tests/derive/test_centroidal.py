@@ -24,7 +24,10 @@ def rel(a, b) -> float:
     return float(np.linalg.norm(a - b) / np.linalg.norm(b))
 
 
-@pytest.mark.parametrize("urdf", ["quadruped.urdf", pytest.param("anymal_b.urdf", marks=pytest.mark.slow)])
+#: Deriving the quadruped and evaluating its tape take most of this; the quick run checks the
+#: centroidal terms on tests/model/test_toml_floating_base.py's hopper.
+@pytest.mark.slow
+@pytest.mark.parametrize("urdf", ["quadruped.urdf", "anymal_b.urdf"])
 def test_center_of_mass_and_momentum_as_pinocchio(urdf):
     path = DATA / urdf
     dyn = fmugen.derive(fmugen.load_model(path, floating_base=True))

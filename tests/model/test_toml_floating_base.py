@@ -144,6 +144,12 @@ def test_lagrangian_refused(tmp_path):
         fmugen.load_model(path)
 
 
+def test_floating_base_option_on_toml_refused(hopper):
+    with pytest.raises(ModelError, match="floating_base: a TOML model says it in the file"):
+        fmugen.load_model(hopper, floating_base=True)
+
+
+@pytest.mark.slow
 def test_cli_floating_base_flag_on_toml_refused(hopper):
     r = subprocess.run([sys.executable, "-m", "fmugen", "info", str(hopper), "--floating-base"],
                        capture_output=True, text=True)
