@@ -279,8 +279,24 @@ class Library:
 
         return difference(self._vec("q0", q0, self.nq), self._vec("q1", q1, self.nq), self.floating_base)
 
+    @property
+    def contact_names(self) -> tuple[str, ...]:
+        """Names of the contact points, in the rows' order of :meth:`contact_forces`."""
+        return tuple(c.name for c in self._dynamics.model.contacts)
+
+    def contact_forces(self, q, v, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """The ground's force on each contact point, (npoints, 3), N, world frame (a fixed base:
+        its root frame); forward dynamics adds them as ``J^T f``."""
+        args = [self._params(params), self._vec("q", q, self.nq), self._vec("v", v)]
+        return self._call("contact_forces", args, [(len(self.contact_names), 3)])[0]
+
+    def contact_penetration(self, q, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """How deep each contact point's sphere is in the ground, m (negative above it)."""
+        args = [self._params(params), self._vec("q", q, self.nq)]
+        return self._call("contact_penetration", args, [(len(self.contact_names),)])[0]
+
     def energy(self, q, qd, params: Mapping[str, float] | None = None) -> tuple[float, float]:
-        """Kinetic and potential energy (T, U)."""
+        """Kinetic and potential energy (T, U; U includes the contacts' elastic energy)."""
         args = [self._params(params), self._vec("q", q, self.nq), self._vec("qd", qd)]
         T, U = self._call("energy", args, [(), ()])
         return float(T), float(U)

@@ -16,6 +16,7 @@ from ..files import write_files
 from ..model.names import c_stem
 from ..resources import render, runtime_dir
 from .config import CConfig, ForwardDynamics, Precision
+from .contact import contact_functions
 from .derivatives import derivative_functions
 from .functions import Function, argument_slots, declarations
 from .functions import functions as c_functions
@@ -74,11 +75,14 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # a floating base has no derivatives or regressor yet: its C is the functions of the tape
+    # a floating base has no derivatives or regressor yet: its C is the functions of the tape; the
+    # derivatives have no contact terms yet (derive/contact.py), so a model with contacts has none
     tangents = not dyn.floating_base
     functions = (c_functions(dyn, config, prepared)
-                 + (derivative_functions(dyn, config, prepared) if config.derivatives and tangents else [])
+                 + (derivative_functions(dyn, config, prepared)
+                    if config.derivatives and tangents and not dyn.model.contacts else [])
                  + kinematics_functions(dyn, config, prepared)
+                 + contact_functions(dyn, config, prepared)
                  + (regressor_functions(dyn, config, prepared) if config.regressor and tangents else []))
     if config.functions:
         unknown = sorted(set(config.functions) - {f.name for f in functions})

@@ -297,4 +297,8 @@ def derive(model: Model, fixed_parameters: bool = False) -> Dynamics:
     extra = sorted(str(s) for s in Q.free_symbols - allowed)
     if extra:
         raise DerivationError(f"{model.source}: Q uses undeclared symbols {extra}")
+    if model.contacts:
+        from .contact import add_contacts
+
+        add_contacts(model, program, qd, values)
     return Dynamics(model, q, qd, program, Q, program.inputs, fixed_parameters)

@@ -39,17 +39,19 @@ FMU_DERIVATIVE_FUNCTIONS = ("mass_matrix", "forward_dynamics_derivatives", "ener
                             "lagrangian_derivatives")
 #: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics).
 FMU_FLOATING_FUNCTIONS = ("configuration_rate",)
+#: What an FMU with contact points calls besides: the outputs contact.<point>.force and .penetration.
+FMU_CONTACT_FUNCTIONS = ("contact_forces", "contact_penetration")
 
 
-def fmu_code(derivatives: bool = True, floating_base: bool = False) -> CConfig:
+def fmu_code(derivatives: bool = True, floating_base: bool = False, contacts: bool = False) -> CConfig:
     """The generated C an FMU carries: the forward dynamics and the energy and, with
     ``derivatives``, their derivatives (directional derivatives, the symplectic integrator's
     Newton step with M and the second derivatives), with a ``floating_base`` the configuration's
-    rate; nothing the runtime does not call (M, S, g, ID, kinematics and the regressors are the C
+    rate, with ``contacts`` the contact forces and depths; nothing the runtime does not call (M, S, g, ID, kinematics and the regressors are the C
     library's, ``fmugen c``)."""
     return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives,
                    functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ())
-                   + (FMU_FLOATING_FUNCTIONS if floating_base else ()))
+                   + (FMU_FLOATING_FUNCTIONS if floating_base else ()) + (FMU_CONTACT_FUNCTIONS if contacts else ()))
 
 
 #: The generated C of an FMU with exact derivatives.
@@ -64,6 +66,11 @@ def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
     if dyn.floating_base:  # (no derivatives in the tangent space yet: derive/free_flyer.py)
         if derivatives:
             raise BuildError(f"{dyn.name}: exact derivatives of a floating base are not available yet; "
+                             "build without --derivatives")
+        return False
+    if dyn.model.contacts:  # (the derivative functions have no contact terms yet: derive/contact.py)
+        if derivatives:
+            raise BuildError(f"{dyn.name}: exact derivatives with contact points are not available yet; "
                              "build without --derivatives")
         return False
     if derivatives is not None:
@@ -98,7 +105,7 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
     The instantiation token is a UUID made from a SHA-256 of all generated text, so the same
     model always gives the same token and any change of the model gives another. ``dyn_files``
     is the model's generated C if it has been made already (``c_files(dyn,
-    fmu_code(derivatives, dyn.floating_base))[1]``), so that a caller who times or inspects it does
+    fmu_code(derivatives, dyn.floating_base, bool(dyn.model.contacts)))[1]``), so that a caller who times or inspects it does
     not generate it twice. ``derivatives``: whether the FMU has exact derivatives (see :func:`build_fmu`).
     """
     if fmi_version not in FMI_VERSIONS:
@@ -110,7 +117,7 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
     compilers = [compiler_for(t) for t in targets]  # fail before any work if one is missing
     table = variable_table(dyn)
     if dyn_files is None:
-        _, dyn_files = c_files(dyn, fmu_code(derivatives, dyn.floating_base))
+        _, dyn_files = c_files(dyn, fmu_code(derivatives, dyn.floating_base, bool(dyn.model.contacts)))
     sources = {**runtime_files(fmi_version), **dyn_files}
     source_list = sorted(k for k in {**sources, CONFIG_HEADER: ""} if k.endswith(".c"))
     draft = (model_description(dyn, table, "", source_list, fmi_version, derivatives)

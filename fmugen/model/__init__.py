@@ -13,6 +13,7 @@ from ..errors import FmugenWarning, ModelError
 from ..resources import resolve_model
 from .data import (
     Body,
+    Contact,
     Coordinate,
     Drive,
     Experiment,
@@ -32,7 +33,7 @@ from .data import (
 from .names import RESERVED_NAMES, is_reserved
 
 __all__ = [
-    "Body", "Coordinate", "Drive", "Experiment", "ExternalForce", "FloatingBase", "Frame", "JointType", "Lagrangian",
+    "Body", "Contact", "Coordinate", "Drive", "Experiment", "ExternalForce", "FloatingBase", "Frame", "JointType", "Lagrangian",
     "Limits", "Link", "Model", "NamedFrame", "Parameter", "RESERVED_NAMES", "acceleration_symbols",
     "coordinate_symbols",
     "is_reserved", "load_model", "with_parameter_values",

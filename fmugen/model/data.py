@@ -250,6 +250,18 @@ class ExternalForce:
 
 
 @dataclass(frozen=True)
+class Contact:
+    """A contact point: a sphere on a link that the ground plane z = ``ground.height`` pushes.
+
+    Its force acts at the force point of the same name (:attr:`Model.forces`: the sphere's
+    centre, no moment); ``radius`` is the sphere's, m. The law is :mod:`fmugen.derive.contact`'s.
+    """
+
+    name: str
+    radius: float
+
+
+@dataclass(frozen=True)
 class NamedFrame:
     """A frame rigidly attached to a link, by name: what ``<name>_frame_pose`` reports.
 
@@ -317,6 +329,7 @@ class Model:
     (``<file>: <field>: <reason>``, e.g. an inertia tensor that is not positive semi-definite).
     ``floating_base``: the root link moves freely (a link's ``parent`` -1 is then that body, and
     so is a frame's or a force's ``link`` -1); ``None``: the root is fixed to the world.
+    ``contacts``: points touching the ground, each also a force point of :attr:`forces`.
     """
 
     name: str
@@ -334,6 +347,7 @@ class Model:
     experiment: Experiment = field(default_factory=Experiment)
     warnings: tuple[str, ...] = ()
     floating_base: FloatingBase | None = None
+    contacts: tuple[Contact, ...] = ()
 
     @property
     def joint_names(self) -> tuple[str, ...]:

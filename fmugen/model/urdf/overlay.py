@@ -22,6 +22,11 @@ the field and the reason. The format::
     point = [0, 0, 0]           # in that link's frame, m
     moment = true               # also a moment input (default false)
 
+    [contacts.lf_foot]          # a ground contact point (fmugen.model.urdf.contacts)
+    link = "LF_FOOT"            # a URDF link
+    point = [0, 0, 0]           # the sphere's centre in that link's frame, m
+    radius = 0.02               # its radius, m (default 0)
+
     [experiment]                # the FMU's DefaultExperiment (see fmugen.model.experiment)
     stop_time = 5.0
 
@@ -48,16 +53,18 @@ from ...errors import ModelError
 from ..bounds import finite_number
 from ..data import Experiment
 from ..experiment import START_KEYS, read_experiment
+from .contacts import ContactSpec
 from .xml import UrdfRobot
 
 #: Keys of a ``[joints.<name>]`` table.
 JOINT_KEYS = ("motor_inertia", "gear_ratio", "viscous", "motor_viscous", "coulomb")
 #: Keys of the ``[friction]`` table.
 FRICTION_KEYS = ("coulomb_velocity", "coulomb_velocity_linear")
-_TOP_KEYS = ("joints", "friction", "forces", "experiment", "base")
+_TOP_KEYS = ("joints", "friction", "forces", "contacts", "experiment", "base")
 #: Keys of the ``[base]`` table and their lengths.
 BASE_KEYS = {"position": 3, "rpy": 3, "quaternion": 4, "velocity": 3, "angular_velocity": 3}
 _FORCE_KEYS = ("link", "point", "moment")
+_CONTACT_KEYS = ("link", "point", "radius")
 
 
 @dataclass(frozen=True)
@@ -81,6 +88,7 @@ class Overlay:
     starts: dict[str, dict[str, float]] = field(default_factory=dict)  # joint -> start, start_velocity
     experiment: Experiment = field(default_factory=Experiment)
     base: dict[str, tuple[float, ...]] = field(default_factory=dict)  # the [base] table's vectors
+    contacts: tuple[ContactSpec, ...] = ()
 
     def base_start(self, floating: bool) -> tuple[tuple[float, ...], tuple[float, ...]]:
         """A floating base's start configuration (7: position, quaternion x y z w) and velocity
@@ -116,6 +124,9 @@ class Overlay:
         for force in self.forces:
             if force.link not in robot.links:
                 raise self.fail(f"forces.{force.name}.link", f"the URDF has no link {force.link!r}")
+        for contact in self.contacts:
+            if contact.link not in robot.links:
+                raise self.fail(f"contacts.{contact.name}.link", f"the URDF has no link {contact.link!r}")
 
 
 def _table(source: Path, field_: str, value: object, allowed: tuple[str, ...] | None = None) -> dict:
@@ -186,7 +197,26 @@ def read_overlay(path: Path) -> Overlay:
             raise ModelError(path, f"{where}.moment", f"expected true or false, got {moment!r}")
         forces.append(ForcePoint(name, spec["link"], xyz, moment))  # type: ignore[arg-type]
     experiment = read_experiment(path, data.get("experiment", {}))
-    return Overlay(path, joints, friction, tuple(forces), starts, experiment, _base(path, data.get("base", {})))
+    return Overlay(path, joints, friction, tuple(forces), starts, experiment, _base(path, data.get("base", {})),
+                   _contacts(path, data.get("contacts", {})))
+
+
+def _contacts(path: Path, table: object) -> tuple[ContactSpec, ...]:
+    """The ``[contacts.<name>]`` tables: a link, the point (default the origin) and a radius (default 0)."""
+    contacts = []
+    for name, value in _table(path, "contacts", table).items():
+        where = f"contacts.{name}"
+        expressions.check_name(path, where, name, set())
+        spec = _table(path, where, value, _CONTACT_KEYS)
+        if not isinstance(spec.get("link"), str):
+            raise ModelError(path, f"{where}.link", "expected the name of a URDF link")
+        point = spec.get("point", [0, 0, 0])
+        if not isinstance(point, list) or len(point) != 3:
+            raise ModelError(path, f"{where}.point", "expected a list of 3 numbers")
+        xyz = tuple(_number(path, f"{where}.point[{i}]", v, "any") for i, v in enumerate(point))
+        radius = _number(path, f"{where}.radius", spec.get("radius", 0.0))
+        contacts.append(ContactSpec(name, spec["link"], xyz, radius))  # type: ignore[arg-type]
+    return tuple(contacts)
 
 
 def rpy_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:

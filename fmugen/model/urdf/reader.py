@@ -44,16 +44,18 @@ from pathlib import Path
 import sympy as sp
 
 from ...errors import ModelError
-from ..data import Body, Coordinate, Drive, ExternalForce, FloatingBase, Frame, Link, Model, NamedFrame, Parameter
+from ..data import Body, Contact, Coordinate, Drive, ExternalForce, FloatingBase, Frame, Link, Model, NamedFrame, Parameter
 from ..inertia import semidefinite_problem
 from ..names import c_stem, identifier
+from .contacts import ContactSpec, contact_parameters, contact_specs
 from .numbers import exact_angle, exact_number, exact_unit, motion_frame, origin_frame, rpy_rotation
 from .overlay import Overlay, read_overlay
 from .tree import JointRole, check_lock, joint_role, select
 from .xml import INERTIA_KEYS, UrdfJoint, UrdfLink, UrdfRobot, inertia_matrix, parse_urdf
 
 #: The keyword options of :func:`read_urdf_model` (``load_model`` passes them on).
-URDF_OPTIONS = ("lock", "root", "tip", "friction", "gravity", "actuators", "strict_inertia", "floating_base")
+URDF_OPTIONS = ("lock", "root", "tip", "friction", "gravity", "actuators", "strict_inertia", "floating_base",
+                "contacts", "contact")
 #: Smoothing velocity of Coulomb friction: (parameter name, default, unit) per coordinate kind.
 _COULOMB_VELOCITY = {
     "revolute": ("coulomb_velocity", 0.01, "rad/s"),
@@ -288,6 +290,8 @@ def read_urdf_model(
     actuators: str | Path | None = None,
     strict_inertia: bool = False,
     floating_base: bool = False,
+    contacts: str | None = None,
+    contact: Sequence[str] | None = None,
 ) -> Model:
     """Read a URDF file as a fixed-base robot model.
 
@@ -319,6 +323,11 @@ def read_urdf_model(
         position and unit quaternion ``(x, y, z, w)`` and the velocity with its linear and
         angular velocity in the base frame (:class:`~fmugen.model.FloatingBase`). A robot
         without a moving joint is then one free rigid body.
+    contacts, contact
+        Ground contact points (:mod:`fmugen.model.urdf.contacts`): ``"collision-spheres"`` makes
+        one of every <collision> sphere, ``contact`` lists more as ``"LINK:x,y,z[:radius]"``; the
+        overlay's ``[contacts.<name>]`` add to them. Each is a force point with the ground's force
+        (:class:`~fmugen.model.Contact`) and the model gets the contact law's parameters.
 
     Returns
     -------
@@ -358,6 +367,10 @@ def read_urdf_model(
     drives, drive_parameters = _drives(tree, overlay, names)
     parameters += drive_parameters
     forces = _forces(overlay, tree, floating_base)
+    points = contact_specs(path, robot, contacts, contact, overlay.contacts)
+    forces += _contact_forces(path, points, tree, floating_base)
+    if points:
+        parameters += contact_parameters()
     _check_unique(path, parameters, forces)
 
     name = identifier(robot.name, "robot")
@@ -383,7 +396,23 @@ def read_urdf_model(
         experiment=overlay.experiment,
         warnings=robot.warnings + tuple(inertia_warnings),
         floating_base=FloatingBase(base, base_body, *base_start) if floating_base else None,
+        contacts=tuple(Contact(c.name, c.radius) for c in points),
     )
+
+
+def _contact_forces(path: Path, points: list[ContactSpec], tree: _Tree, floating: bool) -> list[ExternalForce]:
+    """The force point of each contact point, at the sphere's centre on its output link."""
+    forces = []
+    for point in points:
+        if point.link not in tree.host:
+            raise ModelError(path, f"contact[{point.name}]", f"link {point.link!r} is not in the selected tree")
+        if tree.host[point.link] < 0 and not floating:
+            raise ModelError(path, f"contact[{point.name}]",
+                             f"link {point.link!r} is fixed to the base: a contact there does no work")
+        frame = tree.pose[point.link]
+        centre = frame.rotation * sp.Matrix([exact_number(x) for x in point.point]) + frame.translation
+        forces.append(ExternalForce(point.name, tree.host[point.link], centre, False, point.link))
+    return forces
 
 
 def _check_unique(path: Path, parameters: list[Parameter], forces: list[ExternalForce]) -> None:

@@ -44,10 +44,13 @@ class UrdfLink:
 
     The inertia tensor is only read here; whether it is physical is the reader's question
     (:func:`~fmugen.model.inertia.semidefinite_problem`), asked of the links that move.
+    ``spheres`` are its <collision> spheres, ``(centre in the link frame, radius)`` each (what
+    ``contacts="collision-spheres"`` makes contact points of).
     """
 
     name: str
     inertial: UrdfInertial | None
+    spheres: tuple[tuple[Vector, float], ...] = ()
 
 
 @dataclass(frozen=True)
@@ -148,10 +151,30 @@ class _Parser:
     # -- elements ---------------------------------------------------------------------------
     def link(self, element: ET.Element, index: int) -> UrdfLink:
         name = self.name_of(element, f"link[#{index + 1}]")
+        return UrdfLink(name, self.inertial(element, name), self.spheres(element, name))
+
+    def spheres(self, element: ET.Element, name: str) -> tuple[tuple[Vector, float], ...]:
+        """The centres (link frame) and radii of a link's <collision> spheres."""
+        found = []
+        for k, collision in enumerate(element.findall("collision"), start=1):
+            sphere = collision.find("geometry/sphere")
+            if sphere is None:
+                continue
+            field = f"link[{name}].collision[#{k}]"
+            radius = self.number(self.attribute(sphere, "radius", f"{field}.sphere"), f"{field}.sphere.radius")
+            if radius < 0:
+                raise self.fail(f"{field}.sphere.radius", f"must not be negative, got {radius:g}")
+            origin = collision.find("origin")
+            xyz = self.vector(origin, "xyz", f"{field}.origin", (0.0, 0.0, 0.0))  # (rpy turns a sphere into itself)
+            found.append((xyz, radius))
+        return tuple(found)
+
+    def inertial(self, element: ET.Element, name: str) -> UrdfInertial | None:
+        """A link's <inertial>, ``None`` for none (or all zeros)."""
         field = f"link[{name}].inertial"
         inertial = element.find("inertial")
         if inertial is None:
-            return UrdfLink(name, None)
+            return None
         origin = inertial.find("origin")
         xyz = self.vector(origin, "xyz", f"{field}.origin", (0.0, 0.0, 0.0))
         rpy = self.vector(origin, "rpy", f"{field}.origin", (0.0, 0.0, 0.0))
@@ -169,12 +192,12 @@ class _Parser:
         if mass < 0:
             raise self.fail(f"{field}.mass", f"the mass must not be negative, got {mass:g}")
         if mass == 0 and not any(values):
-            return UrdfLink(name, None)  # how xacro writes "no inertial"
+            return None  # how xacro writes "no inertial"
         # the generated code computes m c and I_c + m (c'c E - c c'): a far centre overflows them
         finite_number(self.path, f"{field}.origin.xyz", mass * max(1.0, sum(c * c for c in xyz)),
                       "with this centre of mass, the inertia about the link origin")
         # a point mass (zero tensor) and a zero mass with a tensor are kept as written
-        return UrdfLink(name, UrdfInertial(mass, xyz, rpy, values))  # type: ignore[arg-type]
+        return UrdfInertial(mass, xyz, rpy, values)  # type: ignore[arg-type]
 
     def joint(self, element: ET.Element, index: int) -> UrdfJoint:
         name = self.name_of(element, f"joint[#{index + 1}]")

@@ -1,0 +1,107 @@
+"""The contact points of a URDF model: spheres on links that the ground pushes.
+
+Input: the parsed URDF, the reader's ``contacts`` and ``contact`` options and the overlay's
+``[contacts.<name>]`` tables. Output: :class:`ContactSpec` per point (link, centre in the link's
+frame, radius) and the contact law's parameters, or a :class:`~fmugen.errors.ModelError` naming
+the file, the option and the reason.
+
+``contacts="collision-spheres"`` makes a point of every <collision> sphere (its centre and
+radius: how legged URDFs describe feet); ``contact=["LINK:x,y,z[:radius]", ...]`` names points
+explicitly. A point is named ``<link>_contact`` (``<link>_contact2``, ... for more on one link).
+"""
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+from ...errors import ModelError
+from ..data import Parameter
+from .xml import UrdfRobot
+
+#: The values of the ``contacts`` option.
+CONTACT_SOURCES = ("collision-spheres",)
+#: The contact law's parameters (:mod:`fmugen.derive.contact`): name, default, unit, description.
+#: The defaults suit a robot of some 10 kg on four feet with the FMU's rk4 at 1 ms (docs/contact.md).
+CONTACT_PARAMETERS = (
+    ("contact.stiffness", 1e5, "N/m", "ground contact stiffness k: normal force k delta (1 + d delta_dot)"),
+    ("contact.dissipation", 1.0, "s/m", "ground contact Hunt-Crossley dissipation d"),
+    ("contact.static_friction", 1.0, "1", "ground contact static friction coefficient mu_s (at the stiction velocity)"),
+    ("contact.dynamic_friction", 0.8, "1", "ground contact dynamic friction coefficient mu_d (from 3 stiction velocities)"),
+    ("contact.stiction_velocity", 0.01, "m/s", "ground contact stiction velocity v_s: friction regularised below it"),
+    ("ground.height", 0.0, "m", "height of the ground plane z = ground.height (world frame; a fixed base's root frame)"),
+)
+
+
+@dataclass(frozen=True)
+class ContactSpec:
+    """A contact point as the URDF names it: the sphere's centre in ``link``'s frame and its radius."""
+
+    name: str
+    link: str
+    point: tuple[float, float, float]
+    radius: float
+
+
+def contact_parameters() -> list[Parameter]:
+    """The tunable parameters of the contact law, with their defaults."""
+    return [Parameter(*row) for row in CONTACT_PARAMETERS]
+
+
+def _explicit(path: Path, spec: object) -> tuple[str, tuple[float, float, float], float]:
+    """``"LINK:x,y,z[:radius]"`` -> (link, point, radius)."""
+    where = f"contact[{spec}]"
+    if not isinstance(spec, str):
+        raise ModelError(path, "contact", f"expected 'LINK:x,y,z[:radius]', got {spec!r}")
+    parts = spec.split(":")
+    if len(parts) not in (2, 3) or not parts[0]:
+        raise ModelError(path, where, "expected LINK:x,y,z[:radius]")
+    numbers = parts[1].split(",") + parts[2:]
+    if len(numbers) != 3 + (len(parts) == 3):
+        raise ModelError(path, where, "expected LINK:x,y,z[:radius], three coordinates (m) and a radius (m)")
+    values = []
+    for text in numbers:
+        try:
+            value = float(text)
+        except ValueError:
+            raise ModelError(path, where, f"expected a number, got {text!r}") from None
+        if not math.isfinite(value):
+            raise ModelError(path, where, f"expected a finite number, got {text!r}")
+        values.append(value)
+    radius = values[3] if len(values) == 4 else 0.0
+    if radius < 0:
+        raise ModelError(path, where, f"the radius must not be negative, got {radius:g}")
+    return parts[0], (values[0], values[1], values[2]), radius
+
+
+def contact_specs(path: Path, robot: UrdfRobot, contacts: str | None, contact: Sequence[str] | None,
+                  overlay: Sequence[ContactSpec] = ()) -> list[ContactSpec]:
+    """Every contact point: the collision spheres (``contacts``), then ``contact``'s, then the overlay's.
+
+    Raises
+    ------
+    ModelError
+        For an unknown source, a malformed ``LINK:x,y,z[:radius]``, a link the URDF does not
+        have, or ``collision-spheres`` on a URDF without any.
+    """
+    found: list[tuple[str, tuple[float, float, float], float]] = []
+    if contacts is not None:
+        if contacts not in CONTACT_SOURCES:
+            raise ModelError(path, "contacts", f"unknown source {contacts!r} (known: {', '.join(CONTACT_SOURCES)})")
+        found += [(name, xyz, r) for name, link in robot.links.items() for xyz, r in link.spheres]
+        if not found:
+            raise ModelError(path, "contacts", "the URDF has no <collision> sphere on any link")
+    if contact is not None and (isinstance(contact, str) or not isinstance(contact, Sequence)):
+        raise ModelError(path, "contact", f"expected a list of 'LINK:x,y,z[:radius]', got {contact!r}")
+    for spec in contact or ():
+        link, xyz, r = _explicit(path, spec)
+        if link not in robot.links:
+            raise ModelError(path, f"contact[{spec}]", f"the URDF has no link {link!r}")
+        found.append((link, xyz, r))
+    count: dict[str, int] = {}
+    specs = []
+    for link, xyz, r in found:
+        count[link] = count.get(link, 0) + 1
+        specs.append(ContactSpec(f"{link}_contact{count[link] if count[link] > 1 else ''}", link, xyz, r))
+    return specs + list(overlay)
