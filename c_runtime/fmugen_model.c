@@ -107,7 +107,33 @@ fmugen_status fmugen_outputs_at(const fmugen_instance *inst, const double x[], d
     return FMUGEN_STATUS_OK;
 }
 
-/* T, U, E from the current q, qd, p into their slots (unchanged on failure). */
+#ifdef FMUGEN_NCONTACTS
+/* Each contact point's force (world frame) and penetration into its 4 slots (unchanged on failure). */
+static fmugen_status contact_outputs(fmugen_instance *inst)
+{
+    double f[3 * FMUGEN_NCONTACTS], depth[FMUGEN_NCONTACTS];
+    const double *q = &inst->r[FMUGEN_SLOT_Q];
+    int j, k, rc = FMUGEN_CONTACT_FORCES(&inst->prepared, q, &inst->r[FMUGEN_SLOT_QD], f);
+    if (rc == FMUGEN_OK) {
+        rc = FMUGEN_CONTACT_PENETRATION(&inst->prepared, q, depth);
+    }
+    if (rc != FMUGEN_OK) {
+        fmugen_log_error(inst, FMUGEN_STATUS_ERROR, "contact forces failed with code %d at t=%.9g",
+                         rc, inst->time);
+        return FMUGEN_STATUS_ERROR;
+    }
+    for (k = 0; k < FMUGEN_NCONTACTS; k++) {
+        for (j = 0; j < 3; j++) {
+            inst->r[FMUGEN_SLOT_CONTACT + 4 * k + j] = f[3 * k + j];
+        }
+        inst->r[FMUGEN_SLOT_CONTACT + 4 * k + 3] = depth[k];
+    }
+    return FMUGEN_STATUS_OK;
+}
+#endif
+
+/* T, U, E (and the contact points' outputs) from the current q, qd, p into their slots
+ * (unchanged on failure). */
 fmugen_status fmugen_compute_outputs(fmugen_instance *inst)
 {
     double out[3];
@@ -115,6 +141,12 @@ fmugen_status fmugen_compute_outputs(fmugen_instance *inst)
     if (status > FMUGEN_STATUS_WARNING) {
         return status;
     }
+#ifdef FMUGEN_NCONTACTS
+    status = fmugen_worse(status, contact_outputs(inst));
+    if (status > FMUGEN_STATUS_WARNING) {
+        return status;
+    }
+#endif
     inst->r[FMUGEN_SLOT_KINETIC] = out[0];
     inst->r[FMUGEN_SLOT_POTENTIAL] = out[1];
     inst->r[FMUGEN_SLOT_ENERGY] = out[2];

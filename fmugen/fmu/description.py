@@ -72,6 +72,7 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivat
         n_inputs=dyn.nv + len(dyn.inputs),
         nv=dyn.nv if dyn.floating_base else None,
         quaternion=QUATERNION,
+        n_contacts=len(dyn.model.contacts),
         slots=list(slots(table).items()),
         derivatives=derivatives,
         integrators=[i._asdict() for i in integrators(derivatives)],

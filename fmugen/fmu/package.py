@@ -180,7 +180,7 @@ def documentation(dyn: Dynamics) -> dict[str, bytes]:
     from ..document.html import report_html
     from ..document.kinematics import kinematics
 
-    if dyn.dof <= DOCUMENTED_MAX_COORDINATES:
+    if dyn.dof <= DOCUMENTED_MAX_COORDINATES and "S" in dyn.program.outputs:  # (a floating base has no S yet)
         own = derive(dyn.model, fixed_parameters=dyn.fixed_parameters)
         html, _ = report_texts(own, base_parameters=False, pinocchio=False)
     else:

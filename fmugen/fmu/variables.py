@@ -226,6 +226,7 @@ def variable_table(dyn: Dynamics) -> tuple[Variable, ...]:
     add("T", "Real", "output", "continuous", None, None, "J", "kinetic energy (links and rotors)", "OUTPUT")
     add("U", "Real", "output", "continuous", None, None, "J", "potential energy", "OUTPUT")
     add("E", "Real", "output", "continuous", None, None, "J", "total energy T + U", "OUTPUT")
+    _contact_rows(add, dyn)
     position = {v.name: i for i, v in enumerate(rows, start=1)}  # 1-based, as in the XML
     if base is not None:
         for k, (_, unit, _) in enumerate(_BASE_Q, start=1):
@@ -259,6 +260,16 @@ def variable_table(dyn: Dynamics) -> tuple[Variable, ...]:
     return tuple(rows)
 
 
+def _contact_rows(add, dyn: Dynamics) -> None:
+    """Per contact point: the ground's force on it (world frame) and its penetration, 4 slots each."""
+    for contact in dyn.model.contacts:
+        for k, axis in enumerate("xyz", start=1):
+            add(f"contact.{contact.name}.force[{k}]", "Real", "output", "continuous", None, None, "N",
+                f"the ground's force on contact point {contact.name}, {axis} (world frame)", "OUTPUT")
+        add(f"contact.{contact.name}.penetration", "Real", "output", "continuous", None, None, "m",
+            f"depth of contact point {contact.name}'s sphere in the ground (negative: above it)", "OUTPUT")
+
+
 def dependencies(table: tuple[Variable, ...]) -> dict[str, list[int]]:
     """1-based indices of the knowns each calculated variable depends on (ModelStructure).
 
@@ -273,6 +284,9 @@ def dependencies(table: tuple[Variable, ...]) -> dict[str, list[int]]:
     inputs = [index[v.name] for v in table if v.causality == "input"]
     params = [index[v.name] for v in table if v.role == "TUNABLE"]
     deps = {"T": q + qd + params, "U": q + params, "E": q + qd + params}
+    for v in table:
+        if v.name.startswith("contact."):  # a contact point's force and penetration
+            deps[v.name] = q + params if v.name.endswith(".penetration") else q + qd + params
     base = len(q) - len(qd)  # 1 for a floating base (7 entries of q, 6 of qd), else 0
     quaternion = q[QUATERNION:QUATERNION + 4]
     for v in table:
@@ -300,6 +314,7 @@ def slots(table: tuple[Variable, ...]) -> dict[str, int]:
         "KINETIC": index["T"],
         "POTENTIAL": index["U"],
         "ENERGY": index["E"],
+        **({"CONTACT": index["E"] + 1} if any(v.name.startswith("contact.") for v in table) else {}),
         "DER": index["der(q[1])"],
         "RTOL": index["solver.rtol"],
         "ATOL": index["solver.atol"],
