@@ -72,6 +72,12 @@ def _model_arguments(parser: argparse.ArgumentParser) -> None:
         urdf.add_argument("--floating-base", action="store_true",
                           help="the root link moves freely (Pinocchio's free-flyer: q = position, quaternion "
                                "x y z w, joints; v = base-frame linear and angular velocity, joints)"),
+        urdf.add_argument("--contacts", metavar="SOURCE",
+                          help="ground contact points: 'collision-spheres' puts one at every <collision> sphere's "
+                               "centre, with its radius"),
+        urdf.add_argument("--contact", action="append", metavar="LINK:X,Y,Z[:RADIUS]",
+                          help="a ground contact point on LINK at (X, Y, Z) m in its frame, a sphere of RADIUS m "
+                               "(default 0; repeatable)"),
         urdf.add_argument("--strict-inertia", action="store_true",
                           help="refuse link inertias that are not positive semi-definite or violate the "
                                "triangle inequality (default: keep them, with a warning)"),
