@@ -84,7 +84,7 @@ def measured_apex(result) -> float:
 
 @pytest.mark.slow
 def test_the_first_apex_is_the_independent_integrations(ball):
-    result = simulate(ball, 1.2)
+    result = simulate(ball, 1.2, **{"contact.dissipation": 1.0})
     expected = independent_apex(1e5, 1.0)
     assert 0.1 < expected < DROP - 0.01  # it did bounce, and lost energy
     assert measured_apex(result) == pytest.approx(expected, rel=1e-6)

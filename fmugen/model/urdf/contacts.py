@@ -26,7 +26,7 @@ CONTACT_SOURCES = ("collision-spheres",)
 #: The defaults suit a robot of some 10 kg on four feet with the FMU's rk4 at 1 ms (docs/contact.md).
 CONTACT_PARAMETERS = (
     ("contact.stiffness", 1e5, "N/m", "ground contact stiffness k: normal force k delta (1 + d delta_dot)"),
-    ("contact.dissipation", 1.0, "s/m", "ground contact Hunt-Crossley dissipation d"),
+    ("contact.dissipation", 3.0, "s/m", "ground contact Hunt-Crossley dissipation d"),
     ("contact.static_friction", 1.0, "1", "ground contact static friction coefficient mu_s (at the stiction velocity)"),
     ("contact.dynamic_friction", 0.8, "1", "ground contact dynamic friction coefficient mu_d (from 3 stiction velocities)"),
     ("contact.stiction_velocity", 0.01, "m/s", "ground contact stiction velocity v_s: friction regularised below it"),
