@@ -16,8 +16,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import sympy as sp
+
 from ...errors import ModelError
-from ..data import Parameter
+from ..data import ExternalForce, Frame, Parameter
+from .numbers import exact_number
 from .xml import UrdfRobot
 
 #: The values of the ``contacts`` option.
@@ -105,3 +108,20 @@ def contact_specs(path: Path, robot: UrdfRobot, contacts: str | None, contact: S
         count[link] = count.get(link, 0) + 1
         specs.append(ContactSpec(f"{link}_contact{count[link] if count[link] > 1 else ''}", link, xyz, r))
     return specs + list(overlay)
+
+
+def contact_forces(path: Path, points: Sequence[ContactSpec], host: dict[str, int], pose: dict[str, Frame],
+                   floating: bool) -> list[ExternalForce]:
+    """The force point of each contact point, at the sphere's centre on the output link that
+    carries its URDF link (``host``, -1 for the base; ``pose``: the URDF link in that link's frame)."""
+    forces = []
+    for point in points:
+        if point.link not in host:
+            raise ModelError(path, f"contact[{point.name}]", f"link {point.link!r} is not in the selected tree")
+        if host[point.link] < 0 and not floating:
+            raise ModelError(path, f"contact[{point.name}]",
+                             f"link {point.link!r} is fixed to the base: a contact there does no work")
+        frame = pose[point.link]
+        centre = frame.rotation * sp.Matrix([exact_number(x) for x in point.point]) + frame.translation
+        forces.append(ExternalForce(point.name, host[point.link], centre, False, point.link))
+    return forces

@@ -47,7 +47,7 @@ from ...errors import ModelError
 from ..data import Body, Contact, Coordinate, Drive, ExternalForce, FloatingBase, Frame, Link, Model, NamedFrame, Parameter
 from ..inertia import semidefinite_problem
 from ..names import c_stem, identifier
-from .contacts import ContactSpec, contact_parameters, contact_specs
+from .contacts import contact_forces, contact_parameters, contact_specs
 from .numbers import exact_angle, exact_number, exact_unit, motion_frame, origin_frame, rpy_rotation
 from .overlay import Overlay, read_overlay
 from .tree import JointRole, check_lock, joint_role, select
@@ -368,7 +368,7 @@ def read_urdf_model(
     parameters += drive_parameters
     forces = _forces(overlay, tree, floating_base)
     points = contact_specs(path, robot, contacts, contact, overlay.contacts)
-    forces += _contact_forces(path, points, tree, floating_base)
+    forces += contact_forces(path, points, tree.host, tree.pose, floating_base)
     if points:
         parameters += contact_parameters()
     _check_unique(path, parameters, forces)
@@ -398,21 +398,6 @@ def read_urdf_model(
         floating_base=FloatingBase(base, base_body, *base_start) if floating_base else None,
         contacts=tuple(Contact(c.name, c.radius) for c in points),
     )
-
-
-def _contact_forces(path: Path, points: list[ContactSpec], tree: _Tree, floating: bool) -> list[ExternalForce]:
-    """The force point of each contact point, at the sphere's centre on its output link."""
-    forces = []
-    for point in points:
-        if point.link not in tree.host:
-            raise ModelError(path, f"contact[{point.name}]", f"link {point.link!r} is not in the selected tree")
-        if tree.host[point.link] < 0 and not floating:
-            raise ModelError(path, f"contact[{point.name}]",
-                             f"link {point.link!r} is fixed to the base: a contact there does no work")
-        frame = tree.pose[point.link]
-        centre = frame.rotation * sp.Matrix([exact_number(x) for x in point.point]) + frame.translation
-        forces.append(ExternalForce(point.name, tree.host[point.link], centre, False, point.link))
-    return forces
 
 
 def _check_unique(path: Path, parameters: list[Parameter], forces: list[ExternalForce]) -> None:
