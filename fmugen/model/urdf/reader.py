@@ -349,6 +349,7 @@ def read_urdf_model(
     robot = parse_urdf(path, dynamics=friction)
     overlay = read_overlay(Path(actuators)) if actuators is not None else Overlay()
     overlay.check(robot)
+    points = contact_specs(path, robot, contacts, contact, overlay.contacts)
     base_start = overlay.base_start(floating_base)
     locks = check_lock(path, robot, lock)
     gravity_parameters, gravity_vector = _gravity(path, gravity, "world frame" if floating_base else "root frame")
@@ -367,7 +368,6 @@ def read_urdf_model(
     drives, drive_parameters = _drives(tree, overlay, names)
     parameters += drive_parameters
     forces = _forces(overlay, tree, floating_base)
-    points = contact_specs(path, robot, contacts, contact, overlay.contacts)
     forces += contact_forces(path, points, tree.host, tree.pose, floating_base)
     if points:
         parameters += contact_parameters()
