@@ -11,37 +11,63 @@ model's dynamics, through the functions re-exported here.
 """
 from __future__ import annotations
 
-from ._version import __version__
-from .derive import Dynamics, check_mass_matrix, derive
-from .errors import BuildError, DerivationError, FmugenError, FmugenNote, FmugenWarning, ModelError
-from .identification import Identification, identify
-from .model import Model, load_model
-from .pipeline import build_fmu, compile_library, report, write_c
-from .simulate import Summary, simulate
-from .ssp import ssp
-from .sweep import sweep
+import importlib
+import sys
+import types
+from typing import TYPE_CHECKING
 
-__all__ = [
-    "BuildError",
-    "DerivationError",
-    "Dynamics",
-    "FmugenError",
-    "FmugenNote",
-    "FmugenWarning",
-    "Identification",
-    "Model",
-    "ModelError",
-    "Summary",
-    "__version__",
-    "build_fmu",
-    "check_mass_matrix",
-    "compile_library",
-    "derive",
-    "identify",
-    "load_model",
-    "report",
-    "simulate",
-    "ssp",
-    "sweep",
-    "write_c",
-]
+from ._version import __version__
+
+#: Each public name and the module it lives in. They are imported on first use, so that a
+#: command that needs no derivation (``fmugen simulate X.fmu``, ``--help``) does not import SymPy.
+_EXPORTS = {
+    "Dynamics": ".derive", "check_mass_matrix": ".derive", "derive": ".derive",
+    "BuildError": ".errors", "DerivationError": ".errors", "FmugenError": ".errors",
+    "FmugenNote": ".errors", "FmugenWarning": ".errors", "ModelError": ".errors",
+    "Identification": ".identification", "identify": ".identification",
+    "Model": ".model", "load_model": ".model",
+    "build_fmu": ".pipeline", "compile_library": ".pipeline", "report": ".pipeline",
+    "write_c": ".pipeline",
+    "Summary": ".simulate", "simulate": ".simulate",
+    "ssp": ".ssp",
+    "sweep": ".sweep",
+}
+
+__all__ = sorted([*_EXPORTS, "__version__"])
+
+if TYPE_CHECKING:  # what a type checker and an IDE read; at run time the names come from __getattr__
+    from .derive import Dynamics, check_mass_matrix, derive
+    from .errors import BuildError, DerivationError, FmugenError, FmugenNote, FmugenWarning, ModelError
+    from .identification import Identification, identify
+    from .model import Model, load_model
+    from .pipeline import build_fmu, compile_library, report, write_c
+    from .simulate import Summary, simulate
+    from .ssp import ssp
+    from .sweep import sweep
+
+
+def __getattr__(name: str) -> object:
+    """A public name, imported from its module on first use (PEP 562)."""
+    if name not in _EXPORTS:
+        raise AttributeError(f"module 'fmugen' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*globals(), *_EXPORTS})
+
+
+class _Package(types.ModuleType):
+    """The package's module object. ``fmugen.derive``, ``.simulate``, ``.ssp`` and ``.sweep`` are
+    functions named like the submodules they live in; loading such a submodule later (the import
+    system sets it as an attribute of its package) must not replace the function."""
+
+    def __setattr__(self, name: str, value: object) -> None:
+        if name in _EXPORTS and isinstance(value, types.ModuleType):
+            return
+        super().__setattr__(name, value)
+
+
+sys.modules[__name__].__class__ = _Package

@@ -102,7 +102,7 @@ def _parser() -> _Parser:
     from ._version import __version__
     from .codegen.config import FORWARD_DYNAMICS, PRECISIONS
     from .fmu.build import PLATFORMS
-    from .fmu.description import FMI_VERSIONS
+    from .fmu.capabilities import FMI_VERSIONS
 
     parser = _Parser(prog="fmugen", description="Robot dynamics as C code and FMI 2.0 and 3.0 FMUs.")
     parser.add_argument("--version", action="version", version=f"fmugen {__version__}")

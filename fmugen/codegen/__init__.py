@@ -6,9 +6,29 @@ c (files, write_c).
 """
 from __future__ import annotations
 
-from ..derive.tape import count_operations
-from .c import SUPPORT_HEADER, CCode, c_files, generate, write_c
-from .config import PRECISIONS, CConfig, Precision
+import importlib
 
-__all__ = ["CCode", "CConfig", "PRECISIONS", "Precision", "SUPPORT_HEADER", "c_files", "count_operations",
-           "generate", "write_c"]
+#: Each public name and the module it lives in, imported on first use (PEP 562), so that the
+#: command line's parser can read this stage's constants without importing SymPy.
+_EXPORTS = {
+    "count_operations": "..derive.tape",
+    "SUPPORT_HEADER": ".c",
+    "CCode": ".c",
+    "c_files": ".c",
+    "generate": ".c",
+    "write_c": ".c",
+    "PRECISIONS": ".config",
+    "CConfig": ".config",
+    "Precision": ".config",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> object:
+    """A public name, imported from its module on first use."""
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    globals()[name] = value
+    return value

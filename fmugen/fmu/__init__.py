@@ -6,6 +6,22 @@ one table of variables), capabilities (the one table of what the FMU supports), 
 """
 from __future__ import annotations
 
-from .package import build_fmu, fmu_contents
+import importlib
 
-__all__ = ["build_fmu", "fmu_contents"]
+#: Each public name and the module it lives in, imported on first use (PEP 562), so that the
+#: command line's parser can read this stage's constants without importing SymPy.
+_EXPORTS = {
+    "build_fmu": ".package",
+    "fmu_contents": ".package",
+}
+
+__all__ = sorted(_EXPORTS)
+
+
+def __getattr__(name: str) -> object:
+    """A public name, imported from its module on first use."""
+    if name not in _EXPORTS:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
+    globals()[name] = value
+    return value

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 from typing import Literal, NamedTuple
 
+#: The FMI versions an FMU can be written for.
+FMI_VERSIONS = (2, 3)
 Interface = Literal["ModelExchange", "CoSimulation"]
 INTERFACES: tuple[Interface, ...] = ("ModelExchange", "CoSimulation")
 #: The value of a row that holds exactly when the FMU was built with exact derivatives.

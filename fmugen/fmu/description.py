@@ -13,14 +13,12 @@ from xml.sax.saxutils import quoteattr
 from ..derive import Dynamics
 from ..model.units import parse_unit
 from ..resources import render
-from .capabilities import capability_attributes
+from .capabilities import FMI_VERSIONS, capability_attributes
 from .variables import (INTEGRATORS, LOG_CATEGORIES, QUATERNION, SOLVER_RANGES, Variable, dependencies, integrators,
                         slots)
 
 #: The generated header that gives the runtime its model (see templates/model_config.h.j2).
 CONFIG_HEADER = "fmugen_model_config.h"
-#: The FMI versions an FMU can be written for.
-FMI_VERSIONS = (2, 3)
 #: FMI 3 requires an independent variable: ``time``, with the first value reference after the
 #: table's (so every variable of the table has the same value reference in FMI 2 and FMI 3).
 TIME = "time"
