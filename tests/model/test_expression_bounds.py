@@ -22,16 +22,16 @@ HUGE = ["9**9**9", "10**400", "2**(2**64)", "2^2^2^2^2^2", "9**9**9**9", "exp(10
 _TIMED = """
 import sys, time
 from pathlib import Path
-import fmugen
+from fmugen import ModelError, load_model  # (imported before the clock starts)
 path = Path(sys.argv[1])
 base = path.read_text()
 for text in sys.argv[2:]:
     path.write_text(base.replace('a = "l1"', 'a = "l1 + %s"' % text))
     start = time.perf_counter()
     try:
-        fmugen.load_model(path)
+        load_model(path)
         print("accepted", text)
-    except fmugen.ModelError as exc:
+    except ModelError as exc:
         print(f"{time.perf_counter() - start:.3f}", exc.field, exc.reason)
 """
 
