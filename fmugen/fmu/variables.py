@@ -351,8 +351,8 @@ def slots(table: tuple[Variable, ...]) -> dict[str, int]:
         "KINETIC": index["T"],
         "POTENTIAL": index["U"],
         "ENERGY": index["E"],
-        **({"CONTACT": min(v.vr for v in table if v.name.startswith("contact."))}
-           if any(v.name.startswith("contact.") for v in table) else {}),
+        **({"CONTACT": min(contact)} if (contact := [v.vr for v in table if v.name.startswith("contact.")
+                                                      and v.causality == "output"]) else {}),
         "DER": index["der(q[1])"],
         "RTOL": index["solver.rtol"],
         "ATOL": index["solver.atol"],
