@@ -234,6 +234,12 @@ def info(args: argparse.Namespace) -> int:
     except SingularInertiaError as exc:  # what build and c refuse, info reports
         warnings.warn(str(exc), FmugenWarning)
     print(f"{dyn.name}: {dyn.model.description}")
+    base = dyn.model.floating_base
+    if base is not None:  # numbered as the FMU and Pinocchio's free-flyer number them
+        print(f"  q[1..3] position of the base {base.name} in the world (m); q[4..7] its orientation, a unit "
+              f"quaternion stored x y z w; qd[1..6] its linear (m/s) and angular (rad/s) velocity in the base frame")
+    joints = len(dyn.model.coordinates)
+    offset, rate_offset = dyn.nq - joints, dyn.nv - joints
     for k, coordinate in enumerate(dyn.model.coordinates, start=1):
         limits = coordinate.limits
         extra = ""
@@ -243,7 +249,8 @@ def info(args: argparse.Namespace) -> int:
             extra += f", velocity {limits.velocity:g} {coordinate.rate_unit}"
         if limits is not None and limits.effort:
             extra += f", effort {limits.effort:g} {coordinate.force_unit}"
-        print(f"  q[{k}] {coordinate.name} ({coordinate.kind}, {coordinate.unit}{extra})")
+        rate = f", qd[{k + rate_offset}]" if rate_offset else ""
+        print(f"  q[{k + offset}] {coordinate.name} ({coordinate.kind}, {coordinate.unit}{extra}{rate})")
     built_in = " (built in)" if dyn.fixed_parameters else ""
     for p in dyn.model.parameters:
         print(f"  {p.name} = {p.value:g} {p.unit}  {p.description}{built_in}")
