@@ -72,6 +72,12 @@ def _model_arguments(parser: argparse.ArgumentParser) -> None:
         urdf.add_argument("--floating-base", action="store_true",
                           help="the root link moves freely (Pinocchio's free-flyer: q = position, quaternion "
                                "x y z w, joints; v = base-frame linear and angular velocity, joints)"),
+        urdf.add_argument("--contacts", metavar="SOURCE",
+                          help="ground contact points: 'collision-spheres' puts one at every <collision> sphere's "
+                               "centre, with its radius"),
+        urdf.add_argument("--contact", action="append", metavar="LINK:X,Y,Z[:RADIUS]",
+                          help="a ground contact point on LINK at (X, Y, Z) m in its frame, a sphere of RADIUS m "
+                               "(default 0; repeatable)"),
         urdf.add_argument("--strict-inertia", action="store_true",
                           help="refuse link inertias that are not positive semi-definite or violate the "
                                "triangle inequality (default: keep them, with a warning)"),
@@ -102,7 +108,7 @@ def _parser() -> _Parser:
     from ._version import __version__
     from .codegen.config import FORWARD_DYNAMICS, PRECISIONS
     from .fmu.build import PLATFORMS
-    from .fmu.description import FMI_VERSIONS
+    from .fmu.capabilities import FMI_VERSIONS
 
     parser = _Parser(prog="fmugen", description="Robot dynamics as C code and FMI 2.0 and 3.0 FMUs.")
     parser.add_argument("--version", action="version", version=f"fmugen {__version__}")
