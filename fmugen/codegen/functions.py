@@ -149,13 +149,16 @@ def argument_slots(dyn: Dynamics) -> dict[sp.Symbol, str]:
     return slots
 
 
-def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | None = None) -> list[Function]:
+def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | None = None,
+              bodies: bool = True) -> list[Function]:
     """The C functions of a derived model, in the order the header declares them.
 
     Each function evaluates only the tape entries its outputs need, then the outputs: first the
     entries that depend on the parameters only (a fixed-parameter derivation has folded them
     into numbers; with ``prepared`` they are read from ``w`` instead), then the others in the
-    order of :func:`~fmugen.codegen.schedule.schedule`.
+    order of :func:`~fmugen.codegen.schedule.schedule`. ``bodies=False``: the signatures and
+    operation counts only, with empty bodies (printing the C is most of the cost for a large
+    model, and a report needs only the counts).
     """
     name, n = dyn.name, dyn.nv
     params = dyn.parameters
@@ -250,9 +253,9 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
         checked = pivot_checks(dyn, pr) if fn == "forward_dynamics" and articulated else ([], [])
         order = tape.closure([e for _, e in picked] + checked[0])
         ops = tape.operations([e for _, e in picked], prepared is not None)
-        body = entry_lines(tape, order, pr, [e for _, e in picked] + checked[0], ops) + checked[1]
+        body = entry_lines(tape, order, pr, [e for _, e in picked] + checked[0], ops) + checked[1] if bodies else []
         for lhs, e in picked:
-            if lhs is None:
+            if lhs is None or not bodies:
                 continue
             body.append(f"{lhs} = {pr.doprint(e)};")
             if lhs in mirror:
@@ -260,7 +263,7 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
         if fn == "forward_dynamics" and not articulated:
             lines, solve_ops = solve_lines(n, lambda i, j: pr.doprint(M[j, i]), lambda i: pr.doprint(rhs[i]),
                                            lambda i: f"qdd[{i}]", config)
-            body += lines
+            body += lines if bodies else []
             ops = {**add_ops(ops, solve_ops), "parameter_ops": ops["parameter_ops"]}
         args = parameter_argument(args, prepared)
         pointers = tuple(a for a in args if a not in ("p", ARG) or params)

@@ -146,7 +146,7 @@ def operation_counts(dyn: Dynamics) -> tuple[tuple[str, int, int, int], ...]:
     from ..codegen.functions import functions
 
     config = CConfig(regressor=False, derivatives=False, lagrangian_derivatives=False)
-    return tuple((f.name, f.ops["adds"], f.ops["muls"], f.ops["funcs"]) for f in functions(dyn, config))
+    return tuple((f.name, f.ops["adds"], f.ops["muls"], f.ops["funcs"]) for f in functions(dyn, config, bodies=False))
 
 
 def base_parameter_rows(dyn: Dynamics) -> tuple[tuple[str, sp.Expr], ...]:

@@ -76,8 +76,8 @@ def report_html(eq: Equations, checks: tuple[Check, ...], note: str = "") -> str
         shown.update(symbol for symbol, _ in new)
         blocks.append({
             "title": b.title, "name": b.entries[0].name if b.entries else "", "full": "true" if b.full else "false",
-            "equations": [equation_mathml(e.name, e.indices, e.rhs) for e in b.entries],
-            "intermediates": [equation_mathml("", (), rhs, symbol) for symbol, rhs in new],
+            "equations": [equation_mathml(e.name, e.indices, e.rhs, tape=not b.full) for e in b.entries],
+            "intermediates": [equation_mathml("", (), rhs, symbol, tape=True) for symbol, rhs in new],
         })
     base = [equation_mathml(name, (), expr) for name, expr in eq.base] if eq.base else []
     rule = (f"A result is shown in full when it costs at most {FULL_OPS} operations, else entry by entry in the "

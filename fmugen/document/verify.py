@@ -71,17 +71,19 @@ def checks(dyn: Dynamics, pinocchio: bool = True) -> tuple[Check, ...]:
     rng = np.random.default_rng(SEED)
     q = configurations(dyn, m, SEED)
     qd, qdd = rng.uniform(-2, 2, (m, n)), rng.uniform(-3, 3, (m, n))
-    at = _matrices(dyn, ("M", "S", "g", "tau"), _values(dyn, q, qd, qdd), m)
-    M, S, g, tau = at["M"], at["S"], at["g"][:, :, 0], at["tau"][:, :, 0]
+    h = 1e-5
+    # the states, then q + h qd and q - h qd (for Mdot), in one evaluation: printing the tape's
+    # closure for numpy is the costly part, and it is printed once for all of them
+    stacked = np.concatenate([q, q + h * qd, q - h * qd])
+    at = _matrices(dyn, ("M", "S", "g", "tau"), _values(dyn, stacked, np.tile(qd, (3, 1)), np.tile(qdd, (3, 1))), 3 * m)
+    M, S, g, tau = at["M"][:m], at["S"][:m], at["g"][:m, :, 0], at["tau"][:m, :, 0]
+    plus, minus = at["M"][m:2 * m], at["M"][2 * m:]
     rows = []
     sym = _relative(M - M.transpose(0, 2, 1), M)
     rows.append(Check("M symmetric", sym, sym <= TOLERANCE, "max |M - Mᵀ| / max |M|"))
     eig = np.linalg.eigvalsh(0.5 * (M + M.transpose(0, 2, 1)))
     ratio = float(np.min(eig[:, 0] / eig[:, -1]))
     rows.append(Check("M positive definite", ratio, ratio > 0, "min λ_min(M) / λ_max(M)"))
-    h = 1e-5
-    plus = _matrices(dyn, ("M",), _values(dyn, q + h * qd, qd, qdd), m)["M"]
-    minus = _matrices(dyn, ("M",), _values(dyn, q - h * qd, qd, qdd), m)["M"]
     Mdot = (plus - minus) / (2 * h)
     N = Mdot - 2 * S
     skew = _relative(N + N.transpose(0, 2, 1), Mdot)
