@@ -15,7 +15,7 @@ from pathlib import Path
 from .codegen import Precision
 from .codegen import write_c as _write_c
 from .derive import Dynamics, check_mass_matrix, derive
-from .errors import FmugenWarning, ModelError
+from .errors import FmugenWarning
 from .fmu import build_fmu as _build_fmu
 from .model import Model, load_model
 
@@ -178,9 +178,6 @@ def report(model_or_dynamics: ModelLike | str | Path, path: str | Path, latex: s
     if isinstance(model_or_dynamics, (str, Path)):
         model_or_dynamics = load_model(model_or_dynamics)
     dyn = as_dynamics(model_or_dynamics)
-    if dyn.floating_base:  # (S of the quasi-velocities, and checks in NQ and NV: to do)
-        raise ModelError(dyn.model.source, "floating_base", "the report of a floating base is not made yet; "
-                         "fmugen info and fmugen c have its dynamics")
     dyn = checked(dyn, check)
     html, tex = report_texts(dyn, latex is not None, base_parameters, pinocchio)
     written = [write_atomic(path, lambda f: f.write(html.encode("utf-8")))]

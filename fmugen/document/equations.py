@@ -46,6 +46,7 @@ class Block:
     entries: tuple[Entry, ...]
     intermediates: tuple[tuple[sp.Symbol, sp.Expr], ...]
     full: bool
+    note: str = ""
 
 
 @dataclass(frozen=True)
@@ -64,6 +65,7 @@ class Equations:
     base: tuple[tuple[str, sp.Expr], ...] | None
     q: tuple[sp.Symbol, ...]
     qd: tuple[sp.Symbol, ...]
+    dimensions: str = ""
 
 
 def _file_name(source: object) -> str:
@@ -127,7 +129,14 @@ def christoffel_symbols(M: sp.Matrix, q: tuple[sp.Symbol, ...]) -> list[tuple[tu
     return found
 
 
+#: The velocity block of a derivation without S (a floating base's, for now: derive/free_flyer.py).
+NO_S = ("not available for floating bases yet: what S is in the base's quasi-velocities is not decided, "
+        "so only c(q, v) = the Coriolis and centrifugal terms is generated (its operation count is below)")
+
+
 def _velocity_block(dyn: Dynamics, M: Block) -> Block:
+    if "S" not in dyn.program.outputs:
+        return Block("Christoffel symbols or S(q, v)", (), (), False, NO_S)
     S = dyn.program.outputs["S"]
     if M.full:
         # the symbols of the M shown, so that what is typeset is what the test re-derives
@@ -162,7 +171,7 @@ def equations(dyn: Dynamics, base_parameters: bool | None = None, results: bool 
 
     ``base_parameters``: include the base parameters (``None``: for at most
     :data:`BASE_MAX_COORDINATES` coordinates; never for a free Lagrangian model, which has no
-    inertial parameters). ``results=False``: the model's tables and tree only, no equations and
+    inertial parameters, nor for a floating base). ``results=False``: the model's tables and tree only, no equations and
     no operation counts (nothing is read from the tape, so nothing is derived or generated).
     """
     model = dyn.model
@@ -176,17 +185,34 @@ def equations(dyn: Dynamics, base_parameters: bool | None = None, results: bool 
                    model.coordinates[link.coordinate].name if link.coordinate >= 0 else "")
                   for link in model.links)
     tree = tuple((link.name, link.parent) for link in model.links)
+    dimensions = ""
+    if model.floating_base is not None:
+        coords[:0] = _base_rows(model.floating_base)
+        dimensions = (f"Floating base (Pinocchio's free-flyer): NQ = {dyn.nq} configuration entries "
+                      f"q = (p, quaternion x y z w, joints) and NV = {dyn.nv} velocity entries "
+                      "v = (v_b, ω_b, joint velocities), the base's linear and angular velocity in the base frame; "
+                      "q̇ᵢ in the equations below is vᵢ, and M, g and the generalized forces have NV entries.")
     if not results:
         return Equations(model.name, model.description, _file_name(model.source), params, tuple(coords), links, tree,
-                         (), (), None, dyn.q, dyn.qd)
+                         (), (), None, dyn.q, dyn.qd, dimensions)
     out = dyn.program.outputs
     M = _block(dyn, "Inertia matrix M(q)", "M", out["M"], symmetric=True)
     blocks = (_block(dyn, "Kinetic energy T", "T", out["T"]), _block(dyn, "Potential energy U", "U", out["U"]),
               M, _velocity_block(dyn, M), _block(dyn, "Gravity terms g(q)", "g", out["g"]))
     wanted = base_parameters if base_parameters is not None else dyn.dof <= BASE_MAX_COORDINATES
-    base = base_parameter_rows(dyn) if wanted and model.lagrangian is None and not dyn.fixed_parameters else None
+    # (a floating base's bodies are not regrouped yet: derive/free_flyer.py)
+    base = (base_parameter_rows(dyn) if wanted and model.lagrangian is None and not dyn.fixed_parameters
+            and not dyn.floating_base else None)
     return Equations(model.name, model.description, _file_name(model.source), params, tuple(coords), links, tree, blocks,
-                     operation_counts(dyn), base, dyn.q, dyn.qd)
+                     operation_counts(dyn), base, dyn.q, dyn.qd, dimensions)
+
+
+def _base_rows(base) -> list[tuple[str, str, str, str, str]]:
+    """The coordinates table's rows of a floating base's seven configuration entries."""
+    names = ("base x", "base y", "base z", "base quaternion x", "base quaternion y", "base quaternion z",
+             "base quaternion w")
+    kinds = ("free-flyer position (world)",) * 3 + ("free-flyer orientation",) * 4
+    return [(n, k, base.name, "", _number(v)) for n, k, v in zip(names, kinds, base.start)]
 
 
 def is_intermediate(symbol: sp.Basic) -> bool:

@@ -60,8 +60,7 @@ def tree_svg(tree: tuple[tuple[str, int], ...], base: str = "base") -> str:
 
 
 def _check_row(c: Check) -> dict[str, str]:
-    result = "pass" if c.passed else "FAIL"
-    return {"name": c.name, "worst": f"{c.worst:.3g}", "result": result, "css": result.lower(), "detail": c.detail}
+    return {"name": c.name, "worst": c.shown_worst, "result": c.result, "css": c.result.lower(), "detail": c.detail}
 
 
 def report_html(eq: Equations, checks: tuple[Check, ...], note: str = "") -> str:
@@ -78,6 +77,7 @@ def report_html(eq: Equations, checks: tuple[Check, ...], note: str = "") -> str
             "title": b.title, "name": b.entries[0].name if b.entries else "", "full": "true" if b.full else "false",
             "equations": [equation_mathml(e.name, e.indices, e.rhs, tape=not b.full) for e in b.entries],
             "intermediates": [equation_mathml("", (), rhs, symbol, tape=True) for symbol, rhs in new],
+            "note": b.note,
         })
     base = [equation_mathml(name, (), expr) for name, expr in eq.base] if eq.base else []
     rule = (f"A result is shown in full when it costs at most {FULL_OPS} operations, else entry by entry in the "
@@ -85,4 +85,5 @@ def report_html(eq: Equations, checks: tuple[Check, ...], note: str = "") -> str
     return render("report.html.j2", title=f"{eq.name}: equations of motion", description=eq.description,
                   source=eq.source, rule=rule, parameters=eq.parameters, coordinates=eq.coordinates,
                   links=eq.links, tree=tree_svg(eq.tree), blocks=blocks, base=base, operations=eq.operations,
-                  checks=[_check_row(c) for c in checks], states=STATES, note=note)
+                  checks=[_check_row(c) for c in checks], states=STATES, note=note,
+                  dimensions=eq.dimensions)

@@ -31,11 +31,13 @@ def report_latex(eq: Equations, checks: tuple[Check, ...]) -> str:
            r"\usepackage[margin=2cm]{geometry}", r"\begin{document}",
            rf"\section*{{{text(eq.name)}: equations of motion}}", text(eq.description), "",
            r"\subsection*{Parameters}", *_table(("name", "value", "unit", "description"), eq.parameters),
-           r"\subsection*{Coordinates}", *_table(("name", "kind", "joints", "limits", "start"), eq.coordinates),
+           r"\subsection*{Coordinates}", *([text(eq.dimensions), ""] if eq.dimensions else []), *_table(("name", "kind", "joints", "limits", "start"), eq.coordinates),
            r"\subsection*{Joints}", *_table(("link", "joint", "parent", "coordinate"), eq.links)]
     shown: set = set()
     for b in eq.blocks:
         out.append(rf"\subsection*{{{text(b.title.replace('q̇', 'qd'))}}}")
+        if b.note:
+            out += [text(b.note), ""]
         out += [rf"\begin{{equation*}}{equation_latex(e.name, e.indices, e.rhs)}\end{{equation*}}" for e in b.entries]
         new = [(s, rhs) for s, rhs in b.intermediates if s not in shown]  # each once, as in the HTML
         shown.update(s for s, _ in new)
@@ -49,6 +51,6 @@ def report_latex(eq: Equations, checks: tuple[Check, ...]) -> str:
             *_table(("function", "additions", "multiplications", "function calls"), eq.operations),
             r"\subsection*{Verification}",
             *_table(("check", "worst", "result", "measured as"),
-                    [(c.name, f"{c.worst:.3g}", "pass" if c.passed else "FAIL", c.detail) for c in checks]),
+                    [(c.name, c.shown_worst, c.result, c.detail) for c in checks]),
             r"\end{document}", ""]
     return "\n".join(out)

@@ -10,7 +10,11 @@ number over seeded random states (the same states on every run, so a report is r
 - inverse dynamics (the Newton-Euler recursion of the tape) equal to ``M qdd + S qd + g``
   (largest difference relative to the torques; the friction ``f`` is the same term on both);
 - with Pinocchio importable and a URDF model whose joints are Pinocchio's, M and the inverse
-  dynamics against ``pin.crba`` and ``pin.rnea``.
+  dynamics against ``pin.crba`` and ``pin.rnea``; otherwise one skipped row that says why.
+
+A floating base is checked in its NQ configuration and NV velocity entries (Pinocchio's model
+then has its free-flyer); it has no S yet, so the skew check is a skipped row and the inverse
+dynamics is compared with ``M v' + c + g``.
 """
 from __future__ import annotations
 
@@ -28,19 +32,54 @@ STATES, SEED = 8, 27
 
 @dataclass(frozen=True)
 class Check:
-    """One verification: what, its worst number, whether it passed, and how it was measured."""
+    """One verification: what, its worst number, whether it passed, and how it was measured.
+
+    ``passed`` is ``None`` for a check that was not made: ``worst`` is then NaN and ``detail``
+    says why it was skipped (a report never leaves a comparison out silently).
+    """
 
     name: str
     worst: float
-    passed: bool
+    passed: bool | None
     detail: str
+
+    @property
+    def result(self) -> str:
+        """``pass``, ``FAIL`` or ``skipped``."""
+        return "skipped" if self.passed is None else "pass" if self.passed else "FAIL"
+
+    @property
+    def shown_worst(self) -> str:
+        """The worst number as printed (``-`` when skipped)."""
+        return "-" if self.passed is None else f"{self.worst:.3g}"
+
+
+PINOCCHIO = "agreement with Pinocchio"
+
+
+def skipped(why: str) -> Check:
+    """The row of the Pinocchio comparison when it is not made, with the reason."""
+    return Check(PINOCCHIO, float("nan"), None, f"not compared: {why}")
 
 
 def _values(dyn: Dynamics, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> dict:
     values = {s: float(v) for s, v in dyn.defaults.items()} if not dyn.fixed_parameters else {}
-    for k in range(dyn.dof):
-        values[dyn.q[k]], values[dyn.qd[k]], values[dyn.program.qdd[k]] = q[:, k], qd[:, k], qdd[:, k]
+    for k in range(dyn.nq):
+        values[dyn.q[k]] = q[:, k]
+    for k in range(dyn.nv):
+        values[dyn.qd[k]], values[dyn.program.qdd[k]] = qd[:, k], qdd[:, k]
     return values
+
+
+def _rate(dyn: Dynamics, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    """dq/dt along the velocity: ``qd`` itself, or a floating base's configuration rate (NQ)."""
+    if not dyn.floating_base:
+        return qd
+    from ..derive.base import evaluate
+    from ..derive.free_flyer import configuration_rate
+
+    rate = evaluate(dyn.program.tape, list(configuration_rate(dyn.q, dyn.qd)), _values(dyn, q, qd, qd))
+    return np.stack([np.broadcast_to(np.asarray(r, float), (q.shape[0],)) for r in rate], axis=1)
 
 
 def _matrices(dyn: Dynamics, names: tuple[str, ...], values: dict, m: int) -> dict[str, np.ndarray]:
@@ -67,56 +106,73 @@ def checks(dyn: Dynamics, pinocchio: bool = True) -> tuple[Check, ...]:
     comparison with Pinocchio where it applies."""
     from ..derive.check import configurations
 
-    n, m = dyn.dof, STATES
+    nv, m = dyn.nv, STATES
     rng = np.random.default_rng(SEED)
     q = configurations(dyn, m, SEED)
-    qd, qdd = rng.uniform(-2, 2, (m, n)), rng.uniform(-3, 3, (m, n))
+    qd, qdd = rng.uniform(-2, 2, (m, nv)), rng.uniform(-3, 3, (m, nv))
+    has_S = "S" in dyn.program.outputs  # (a floating base has none yet)
     h = 1e-5
-    # the states, then q + h qd and q - h qd (for Mdot), in one evaluation: printing the tape's
-    # closure for numpy is the costly part, and it is printed once for all of them
-    stacked = np.concatenate([q, q + h * qd, q - h * qd])
-    at = _matrices(dyn, ("M", "S", "g", "tau"), _values(dyn, stacked, np.tile(qd, (3, 1)), np.tile(qdd, (3, 1))), 3 * m)
-    M, S, g, tau = at["M"][:m], at["S"][:m], at["g"][:m, :, 0], at["tau"][:m, :, 0]
-    plus, minus = at["M"][m:2 * m], at["M"][2 * m:]
+    # the states, then q + h dq/dt and q - h dq/dt (for Mdot), in one evaluation: printing the
+    # tape's closure for numpy is the costly part, and it is printed once for all of them
+    step = h * _rate(dyn, q, qd) if has_S else np.zeros((0, dyn.nq))
+    stacked = np.concatenate([q, q + step, q - step]) if has_S else q
+    k = stacked.shape[0] // m
+    at = _matrices(dyn, ("M", "S" if has_S else "c", "g", "tau"),
+                   _values(dyn, stacked, np.tile(qd, (k, 1)), np.tile(qdd, (k, 1))), k * m)
+    M, g, tau = at["M"][:m], at["g"][:m, :, 0], at["tau"][:m, :, 0]
     rows = []
     sym = _relative(M - M.transpose(0, 2, 1), M)
     rows.append(Check("M symmetric", sym, sym <= TOLERANCE, "max |M - Mᵀ| / max |M|"))
     eig = np.linalg.eigvalsh(0.5 * (M + M.transpose(0, 2, 1)))
     ratio = float(np.min(eig[:, 0] / eig[:, -1]))
     rows.append(Check("M positive definite", ratio, ratio > 0, "min λ_min(M) / λ_max(M)"))
-    Mdot = (plus - minus) / (2 * h)
-    N = Mdot - 2 * S
-    skew = _relative(N + N.transpose(0, 2, 1), Mdot)
-    # central differences are exact to about h^2 = 1e-10 relative, hence the looser bound
-    rows.append(Check("Ṁ − 2S skew-symmetric", skew, skew <= 1e-6, "max |N + Nᵀ| / max |Ṁ|, Ṁ by central differences"))
+    if has_S:
+        S = at["S"][:m]
+        Mdot = (at["M"][m:2 * m] - at["M"][2 * m:]) / (2 * h)
+        N = Mdot - 2 * S
+        skew = _relative(N + N.transpose(0, 2, 1), Mdot)
+        # central differences are exact to about h^2 = 1e-10 relative, hence the looser bound
+        rows.append(Check("Ṁ − 2S skew-symmetric", skew, skew <= 1e-6,
+                          "max |N + Nᵀ| / max |Ṁ|, Ṁ by central differences"))
+        velocity, terms = np.einsum("kij,kj->ki", S, qd), "S q̇"
+    else:
+        rows.append(Check("Ṁ − 2S skew-symmetric", float("nan"), None,
+                          "not computed: S is not derived for floating bases yet"))
+        velocity, terms = at["c"][:m, :, 0], "c"
     # (the friction f is one term added to both sides: it is left out of the comparison)
-    lagrange = np.einsum("kij,kj->ki", M, qdd) + np.einsum("kij,kj->ki", S, qd) + g
+    lagrange = np.einsum("kij,kj->ki", M, qdd) + velocity + g
     ident = _relative(tau - lagrange, lagrange)
-    rows.append(Check("inverse dynamics = M q̈ + S q̇ + g", ident, ident <= TOLERANCE,
-                      "max |τ_NE − (M q̈ + S q̇ + g)| / max |τ|: the Newton-Euler recursion against the "
-                      "Lagrangian terms"))
+    rows.append(Check(f"inverse dynamics = M q̈ + {terms} + g", ident, ident <= TOLERANCE,
+                      f"max |τ_NE − (M q̈ + {terms} + g)| / max |τ|: the Newton-Euler recursion against the "
+                      "Lagrangian terms" if has_S else "max |τ_NE − (M v̇ + c + g)| / max |τ|: the Newton-Euler "
+                      "recursion against M and the separately recorded c and g"))
     if pinocchio:
         rows += _pinocchio(dyn, q, qd, qdd, M, tau)
     return tuple(rows)
 
 
 def _pinocchio(dyn: Dynamics, q, qd, qdd, M, tau) -> list[Check]:
-    """M and the inverse dynamics against Pinocchio's, where that comparison means something."""
+    """M and the inverse dynamics against Pinocchio's where that comparison means something, else
+    one skipped row that says why."""
     source = str(dyn.model.source)
-    if not source.endswith(".urdf") or dyn.fixed_parameters or dyn.model.drives and any(
-            d.motor_inertia != 0 for d in dyn.model.drives):
-        return []
+    if not source.endswith(".urdf"):
+        return [skipped("the model is not a URDF file (Pinocchio reads the same robot from URDF only)")]
+    if dyn.fixed_parameters:
+        return [skipped("the parameters are built in as numbers (the comparison evaluates the symbolic ones)")]
+    if dyn.model.drives and any(d.motor_inertia != 0 for d in dyn.model.drives):
+        return [skipped("the drives have rotor inertia, which Pinocchio's URDF model does not have")]
     try:
         import pinocchio as pin
     except ImportError:
-        return []
+        return [skipped("Pinocchio (the pin package) is not installed")]
     try:
-        pm = pin.buildModelFromUrdf(source)
-    except Exception:  # noqa: BLE001 - a URDF Pinocchio cannot read is not compared
-        return []
-    names = list(pm.names)[1:]
-    if pm.nq != dyn.dof or names != list(dyn.joint_names):
-        return []
+        pm = pin.buildModelFromUrdf(source, pin.JointModelFreeFlyer()) if dyn.floating_base else \
+            pin.buildModelFromUrdf(source)
+    except Exception as exc:  # noqa: BLE001 - a URDF Pinocchio cannot read is not compared
+        return [skipped(f"Pinocchio cannot read the URDF ({str(exc).splitlines()[0] if str(exc) else type(exc).__name__})")]
+    names = list(pm.names)[2 if dyn.floating_base else 1:]  # (the universe; a free-flyer's root_joint)
+    if pm.nq != dyn.nq or names != list(dyn.joint_names):
+        return [skipped(_unmatched(dyn, names))]
     pm.gravity.linear = np.array([float(x.subs(dyn.defaults)) for x in dyn.model.gravity])
     data = pm.createData()
     dM = dtau = 0.0
@@ -127,3 +183,19 @@ def _pinocchio(dyn: Dynamics, q, qd, qdd, M, tau) -> list[Check]:
         dtau = max(dtau, _relative(pin.rnea(pm, data, q[k], qd[k], qdd[k]) - tau[k], tau[k]))
     return [Check("M = Pinocchio's crba", dM, dM <= TOLERANCE, "max |M − M_pin| / max |M_pin|"),
             Check("inverse dynamics = Pinocchio's rnea", dtau, dtau <= TOLERANCE, "max |τ − τ_pin| / max |τ_pin|")]
+
+
+def _unmatched(dyn: Dynamics, names: list[str]) -> str:
+    """Why Pinocchio's joints are not fmugen's coordinates: mimic or locked joints, or another order."""
+    mine = list(dyn.joint_names)
+    # a link named after its joint (the URDF reader's names) driven by another joint's coordinate
+    follows = {link.name for link in dyn.model.links if link.coordinate >= 0 and mine[link.coordinate] != link.name}
+    extra = [n for n in names if n not in mine]
+    mimic = [n for n in extra if n in follows]
+    if mimic:
+        return (f"Pinocchio's URDF reader gives the mimic joint{'s' if len(mimic) > 1 else ''} {', '.join(mimic)} "
+                "a coordinate of its own; fmugen drives it by its leader's")
+    if extra:
+        return f"Pinocchio has joints that are not fmugen's coordinates (locked or left out): {', '.join(extra)}"
+    return (f"Pinocchio's {len(names)} joints are not fmugen's {len(mine)} coordinates in the same order "
+            f"({', '.join(names)} against {', '.join(mine)})")
