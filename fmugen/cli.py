@@ -158,7 +158,8 @@ def _parser() -> _Parser:
     sim.add_argument("--output-file", type=Path, metavar="FILE", help="write the recorded variables (.csv or .parquet)")
     sim.add_argument("--plot", dest="plot_file", type=Path, metavar="PNG", help="plot q, qd and the energy into a PNG")
     sim.add_argument("--animate", dest="animate_file", type=Path, metavar="FILE",
-                     help="animate the robot: .html (three views, play, pause, a time slider; offline) or .gif")
+                     help="animate the robot: .html (three views, play, pause, a time slider; offline), .gif "
+                          "or .mp4 (needs ffmpeg)")
     sim.add_argument("--no-energy", dest="energy", action="store_false",
                      help="skip the energy balance (it costs several times the run of a small model)")
     sim.add_argument("--parameter-set", metavar="NAME",

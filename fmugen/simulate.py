@@ -104,7 +104,7 @@ def _record(fmu: Unpacked, outputs: Sequence[str], layout: Layout | None, plotti
     if plotting:
         wanted |= {n for n in fmu.variables if n.startswith(("q[", "qd[")) or n in ("T", "U", "E")}
     if animating:
-        wanted |= {n for n in fmu.variables if n.startswith("q[")}
+        wanted |= {n for n in fmu.variables if n.startswith(("q[", "contact."))}  # (contact forces: arrows)
     return [n for n in fmu.variables if n in wanted]
 
 
@@ -142,8 +142,10 @@ def simulate(path: str | Path, stop_time: float | None = None, step: float | Non
         A progress line on stderr for runs longer than two seconds (if it is a terminal).
     animate_file
         An animation of the robot: ``.html`` (self-contained: three views, play, pause, a time
-        slider) or ``.gif`` (the front view), drawn from the FMU's
-        ``documentation/kinematics.json`` (:mod:`fmugen.run.animation`).
+        slider), ``.gif`` or ``.mp4`` (the front view; an MP4 needs ffmpeg, refused up front
+        without it), drawn from the FMU's ``documentation/kinematics.json``
+        (:mod:`fmugen.run.animation`); a floating base moves with its q and stands over the
+        ground z = 0, and ``contact.<point>.force[1..3]`` outputs are drawn as arrows.
 
     Raises
     ------
@@ -155,9 +157,10 @@ def simulate(path: str | Path, stop_time: float | None = None, step: float | Non
     plot_file = check_target(plot_file, "plot_file", (".png",)) if plot_file is not None else None
     kinematics = None
     if animate_file is not None:
-        from .run.animation import ANIMATION_SUFFIXES, read_kinematics
+        from .run.animation import ANIMATION_SUFFIXES, check_writer, read_kinematics
 
         animate_file = check_target(animate_file, "animate_file", ANIMATION_SUFFIXES)
+        check_writer(animate_file)
         kinematics = read_kinematics(path)
     fmu = unpack(path)
     sink = instance = probe = None

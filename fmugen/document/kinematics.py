@@ -46,8 +46,26 @@ def kinematics(dyn: Dynamics) -> dict:
         frames.append({"name": f.name, "link": f.link,
                        "rotation": [[float(sp_value(v, values)) for v in row] for row in pose.rotation.tolist()],
                        "translation": [float(sp_value(v, values)) for v in pose.translation]})
-    return {"format": FORMAT, "model": model.name, "coordinates": list(model.joint_names), "links": links,
-            "frames": frames}
+    found = {"format": FORMAT, "model": model.name, "coordinates": list(model.joint_names), "links": links,
+             "frames": frames}
+    if model.floating_base is not None:  # (only then: a fixed base's file stays as it was)
+        # q then starts with the base's position and quaternion x y z w (derive/free_flyer.py),
+        # and the poses here are in the base's frame
+        found["floating_base"] = {"name": model.floating_base.name, "nq": 7}
+    return found
+
+
+def base_pose(base: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A floating base's world pose from its seven configuration entries (m, 7): the position and
+    the quaternion x y z w (normalised here): origins (m, 3) and rotations (m, 3, 3)."""
+    base = np.atleast_2d(np.asarray(base, dtype=float))
+    quat = base[:, 3:7] / np.linalg.norm(base[:, 3:7], axis=1, keepdims=True)
+    x, y, z, w = quat.T
+    R = np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], axis=1),
+        np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], axis=1),
+        np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], axis=1)], axis=1)
+    return base[:, :3], R
 
 
 def sp_value(v, values: dict) -> float:
