@@ -1,4 +1,4 @@
-"""FMI 3 terminals: the variables of each joint grouped as one connector.
+"""FMI 3 terminals: the variables of each joint (and of a floating base) grouped as one connector.
 
 Input: :class:`~fmugen.derive.Dynamics` and its variable table. Output: the text of
 ``terminalsAndIcons/terminalsAndIcons.xml`` (schema ``fmi3TerminalsAndIcons.xsd``).
@@ -46,11 +46,34 @@ def _member(v: Variable, flange: Flange) -> dict:
     return dict(variable=quoteattr(v.name), member=quoteattr(flange.members[v.joint[1]]), kind=quoteattr(kind))
 
 
+#: A floating base's terminal: its member names by variable (q, qd, u of the free-flyer). No
+#: Modelica connector matches it, so it has no ``terminalKind``: MultiBody's ``Frame`` holds an
+#: orientation object and forces resolved otherwise, not a quaternion and base-frame velocities.
+BASE_MEMBERS = (
+    *((f"q[{k}]", name, "signal") for k, name in enumerate(("x", "y", "z", "qx", "qy", "qz", "qw"), start=1)),
+    *((f"qd[{k}]", name, "signal") for k, name in enumerate(("vx", "vy", "vz", "wx", "wy", "wz"), start=1)),
+    *((f"u[{k}]", name, "inflow") for k, name in enumerate(("fx", "fy", "fz", "tx", "ty", "tz"), start=1)),
+)
+
+
+def _base_terminal(dyn: Dynamics, table: tuple[Variable, ...]) -> dict:
+    """The floating base's terminal (matching rule ``bus``): its position, quaternion x y z w,
+    velocities and the force and moment on it, as the variable table names them."""
+    names = {v.name for v in table}
+    base = dyn.model.floating_base.name
+    members = [dict(variable=quoteattr(v), member=quoteattr(m), kind=quoteattr(k)) for v, m, k in BASE_MEMBERS
+               if v in names]
+    return dict(name=quoteattr(base), description=quoteattr(
+        f"floating base {base}: position in the world, orientation (unit quaternion x y z w), velocities, "
+        "force and moment, all but the position in the base frame"), members=members, flange=None)
+
+
 def terminals(dyn: Dynamics, table: tuple[Variable, ...]) -> list[dict]:
-    """The terminals (their attributes quoted for XML): one per coordinate (matching rule ``bus``) with the table's variables of it
+    """The terminals (their attributes quoted for XML): a floating base's first
+    (:func:`_base_terminal`), then one per coordinate (matching rule ``bus``) with the table's variables of it
     that may be members, and in it a terminal ``flange`` (matching rule ``plug``, the Modelica
     flange as ``terminalKind``) with its position and force."""
-    found = []
+    found = [_base_terminal(dyn, table)] if dyn.model.floating_base is not None else []
     for k, c in enumerate(dyn.model.coordinates, start=1):
         flange = FLANGES[c.kind]
         rows = [v for v in table if v.joint is not None and v.joint[0] == k and v.causality in MEMBER_CAUSALITIES]
