@@ -75,20 +75,57 @@ def _rate(dyn: Dynamics, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
     """dq/dt along the velocity: ``qd`` itself, or a floating base's configuration rate (NQ)."""
     if not dyn.floating_base:
         return qd
-    from ..derive.base import evaluate
     from ..derive.free_flyer import configuration_rate
 
-    rate = evaluate(dyn.program.tape, list(configuration_rate(dyn.q, dyn.qd)), _values(dyn, q, qd, qd))
+    rate = _evaluate(dyn.program.tape, list(configuration_rate(dyn.q, dyn.qd)), _values(dyn, q, qd, qd))
     return np.stack([np.broadcast_to(np.asarray(r, float), (q.shape[0],)) for r in rate], axis=1)
+
+
+#: NumPy's function for each SymPy function a tape entry may call.
+_FUNCTIONS = {"sin": np.sin, "cos": np.cos, "tan": np.tan, "exp": np.exp, "log": np.log, "tanh": np.tanh,
+              "Abs": np.abs, "sign": np.sign, "atan2": np.arctan2}
+
+
+def _value(e, env: dict):
+    """A tape expression's value from its symbols' values in ``env`` (arrays of the states)."""
+    if e.is_Symbol:
+        return env[e]
+    if e.is_Number:
+        return float(e)
+    args = [_value(a, env) for a in e.args]
+    if e.is_Add:
+        return sum(args[1:], args[0])
+    if e.is_Mul:
+        product = args[0]
+        for a in args[1:]:
+            product = product * a
+        return product
+    if e.is_Pow:
+        return args[0] ** args[1]
+    name = type(e).__name__
+    if name not in _FUNCTIONS:
+        raise ValueError(f"the report's checks cannot evaluate {name}")
+    return _FUNCTIONS[name](*args)
+
+
+def _evaluate(tape, exprs: list, values: dict) -> list:
+    """``exprs`` at the states of ``values``, each tape entry they read computed once, in order.
+
+    Walked here in NumPy rather than printed as code and compiled (:func:`fmugen.derive.base.evaluate`):
+    for a large model printing the closure costs seconds and the walk a fraction of one; the
+    report's checks need no more (bench/RESULTS.md, the report block)."""
+    env = dict(values)
+    for i in tape.closure(list(exprs)):
+        symbol, rhs = tape.entries[i]
+        env[symbol] = _value(rhs, env)
+    return [_value(e, env) for e in exprs]
 
 
 def _matrices(dyn: Dynamics, names: tuple[str, ...], values: dict, m: int) -> dict[str, np.ndarray]:
     """Each output in ``names`` at the ``m`` states: shape (m, rows, cols)."""
-    from ..derive.base import evaluate
-
     out = dyn.program.outputs
     exprs = [e for name in names for e in out[name]]
-    flat = iter(evaluate(dyn.program.tape, exprs, values))
+    flat = iter(_evaluate(dyn.program.tape, exprs, values))
     found = {}
     for name in names:
         rows, cols = out[name].shape
