@@ -13,6 +13,7 @@ from ..errors import FmugenWarning, ModelError
 from ..resources import resolve_model
 from .data import (
     Body,
+    Contact,
     Coordinate,
     Drive,
     Experiment,
@@ -32,7 +33,7 @@ from .data import (
 from .names import RESERVED_NAMES, is_reserved
 
 __all__ = [
-    "Body", "Coordinate", "Drive", "Experiment", "ExternalForce", "FloatingBase", "Frame", "JointType", "Lagrangian",
+    "Body", "Contact", "Coordinate", "Drive", "Experiment", "ExternalForce", "FloatingBase", "Frame", "JointType", "Lagrangian",
     "Limits", "Link", "Model", "NamedFrame", "Parameter", "RESERVED_NAMES", "acceleration_symbols",
     "coordinate_symbols",
     "is_reserved", "load_model", "with_parameter_values",
@@ -90,6 +91,9 @@ def load_model(path: str | Path, **options: object) -> Model:
     if suffix == ".toml":
         from .toml import read_toml_model
 
+        if "floating_base" in options:
+            raise ModelError(path, "floating_base", "a TOML model says it in the file: floating_base = true in "
+                                                    "[model] and a [base] table with the base's body")
         if options:
             raise ModelError(path, "", f"unknown option(s) for a TOML model: {sorted(options)}")
         return read_toml_model(path)
