@@ -25,6 +25,7 @@ def test_the_pandas_mimic_finger_is_named_as_the_reason():
     assert "mimic joint panda_finger_joint2" in reason, reason
 
 
+@pytest.mark.slow
 def test_a_report_shows_the_skipped_row(tmp_path):
     out = tmp_path / "r.html"
     fmugen.report(MODELS / "double_pendulum.toml", out)

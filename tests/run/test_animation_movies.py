@@ -30,10 +30,11 @@ def test_an_mp4_is_written_with_ffmpeg(fmu, tmp_path):
     assert out.read_bytes()[4:8] == b"ftyp"  # an ISO base media file
 
 
-def test_without_ffmpeg_an_mp4_is_refused_in_one_line(fmu, tmp_path, capsys, monkeypatch):
+def test_without_ffmpeg_an_mp4_is_refused_in_one_line(tmp_path, capsys, monkeypatch):
     monkeypatch.setenv("PATH", str(tmp_path))  # no ffmpeg on it
     out = tmp_path / "a.mp4"
-    assert cli(["simulate", str(fmu), "--stop-time", "0.1", "--animate", str(out)]) == 1
+    # refused before the FMU is even opened: this one does not exist
+    assert cli(["simulate", str(tmp_path / "none.fmu"), "--stop-time", "0.1", "--animate", str(out)]) == 1
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "animate_file" in err and "needs ffmpeg" in err, err
     assert not out.exists()
