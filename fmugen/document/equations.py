@@ -167,16 +167,12 @@ def equations(dyn: Dynamics, base_parameters: bool | None = None, results: bool 
 
     ``base_parameters``: include the base parameters (``None``: for at most
     :data:`BASE_MAX_COORDINATES` coordinates; never for a free Lagrangian model, which has no
-    inertial parameters, nor for a floating base). ``results=False``: the model's tables and tree only, no equations and
+    inertial parameters). ``results=False``: the model's tables and tree only, no equations and
     no operation counts (nothing is read from the tape, so nothing is derived or generated).
     """
     model = dyn.model
     params = tuple((p.name, _number(p.value), p.unit, p.description) for p in model.parameters)
     coords = []
-    floating = model.floating_base
-    if floating is not None:  # its seven entries of q and six of v, first
-        coords.append(("base", "free flyer: q = position, quaternion x y z w; v = linear, angular velocity in "
-                       "the base frame", floating.name, "", ", ".join(_number(x) for x in floating.start)))
     for i, c in enumerate(model.coordinates):
         driven = [link.name for link in model.links if link.coordinate == i]
         coords.append((c.name, c.kind, ", ".join(driven), _limits(c), _number(c.start)))
@@ -200,9 +196,7 @@ def equations(dyn: Dynamics, base_parameters: bool | None = None, results: bool 
     blocks = (_block(dyn, "Kinetic energy T", "T", out["T"]), _block(dyn, "Potential energy U", "U", out["U"]),
               M, _velocity_block(dyn, M), _block(dyn, "Gravity terms g(q)", "g", out["g"]))
     wanted = base_parameters if base_parameters is not None else dyn.dof <= BASE_MAX_COORDINATES
-    # (a floating base's bodies are not regrouped yet: derive/free_flyer.py)
-    base = (base_parameter_rows(dyn) if wanted and model.lagrangian is None and not dyn.fixed_parameters
-            and not dyn.floating_base else None)
+    base = base_parameter_rows(dyn) if wanted and model.lagrangian is None and not dyn.fixed_parameters else None
     return Equations(model.name, model.description, _file_name(model.source), params, tuple(coords), links, tree, blocks,
                      operation_counts(dyn), base, dyn.q, dyn.qd, dimensions)
 

@@ -27,7 +27,7 @@ def test_floating_base_report(tmp_path):
     assert "inverse dynamics = Pinocchio&#39;s rnea" in html
     assert "S(q, v), with S v the Coriolis and centrifugal terms" in html
     assert 'id="base"' in html and "XXR" in html  # the base parameters
-    assert "free flyer: q = position, quaternion x y z w" in html
+    assert "NQ = 10" in html and "quaternion x y z w" in html
 
 
 def test_verification_finds_a_wrong_base_row():
