@@ -34,6 +34,7 @@ BENCHMARKS = (
     ("symplectic", "symplectic.py"),
     ("report", "report.py"),
     ("agreement", "pinocchio_agreement.py"),
+    ("contact", "contact.py"),
 )
 
 
