@@ -67,7 +67,9 @@ def load_model(path: str | Path, **options: object) -> Model:
         ``tip``, ``friction``, ``gravity``, ``actuators`` and ``strict_inertia`` (see
         :func:`fmugen.model.urdf.read_urdf_model`). Any model also takes ``parameters``: a TOML
         file of ``[parameters]`` name = number that replaces those parameters' default values
-        (what ``fmugen identify`` writes).
+        (what ``fmugen identify`` writes), ``joint_stops`` (``True`` or ``"impact"``,
+        ``"penalty"``: the position limits become stops, see :mod:`fmugen.model.stops`) and
+        ``clip_effort`` (the generalized forces limited to the joints' effort limits).
 
     Returns
     -------
@@ -81,9 +83,17 @@ def load_model(path: str | Path, **options: object) -> Model:
     ModelError
         If the file is invalid; the message names the file, the field and the reason.
     """
+    from .stops import with_stops
+
+    joint_stops, clip_effort = options.pop("joint_stops", None), bool(options.pop("clip_effort", False))
+    return with_stops(_read_model(path, **options), joint_stops, clip_effort)
+
+
+def _read_model(path: str | Path, **options: object) -> Model:
+    """:func:`load_model` before its stops are resolved."""
     if options.get("parameters") is not None:
         overlay = Path(options.pop("parameters"))  # type: ignore[arg-type]
-        return with_parameter_values(load_model(path, **options), overlay)
+        return with_parameter_values(_read_model(path, **options), overlay)
     options.pop("parameters", None)
     path = resolve_model(path)
     suffix = path.suffix.lower()

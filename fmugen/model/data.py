@@ -58,8 +58,8 @@ class Parameter:
 class Limits:
     """A joint's limits as its URDF <limit> gives them; ``None`` where not given.
 
-    Descriptive only: the model has no end stops, and the effort becomes the ``min``/``max``
-    of the joint's FMU input. ``lower``, ``upper`` in rad or m, ``effort`` in N.m or N,
+    Descriptive unless the model's stops make them act (``joint_stops``, :mod:`fmugen.model.stops`):
+    the effort becomes the ``min``/``max`` of the joint's FMU input (and its clip, ``clip_effort``). ``lower``, ``upper`` in rad or m, ``effort`` in N.m or N,
     ``velocity`` in rad/s or m/s.
     """
 
@@ -81,6 +81,10 @@ class Coordinate:
     ``start`` and ``start_velocity`` are the initial state (rad or m, rad/s or m/s): the start
     values of the FMU's ``q[k]`` and ``qd[k]``.
     ``limits`` are the joint's URDF limits, if it has any (see :class:`Limits`).
+    ``stop``: the joint's stop at its position limits, ``"impact"`` or ``"penalty"``
+    (:mod:`fmugen.model.stops`; a reader stores a joint's own request there, also ``"none"``,
+    and :func:`~fmugen.model.stops.with_stops` resolves it); ``None``: the limits do not act.
+    ``clip_effort``: the generalized force is limited to ``limits.effort``.
     """
 
     name: str
@@ -89,6 +93,8 @@ class Coordinate:
     start: float = 0.0
     start_velocity: float = 0.0
     limits: Limits | None = None
+    stop: str | None = None
+    clip_effort: bool = False
 
     @property
     def unit(self) -> str:

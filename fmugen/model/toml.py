@@ -15,7 +15,8 @@ import sympy as sp
 from . import expressions, inertia
 from ..errors import ModelError
 from .bounds import finite_number, finite_value
-from .data import Body, Coordinate, Drive, ExternalForce, Frame, Lagrangian, Link, Model, Parameter, coordinate_symbols
+from .data import (Body, Coordinate, Drive, ExternalForce, Frame, Lagrangian, Limits, Link, Model, Parameter,
+                   coordinate_symbols)
 from .dimensions import check_dimensions
 from .experiment import START_KEYS, read_experiment
 from .names import c_stem, is_identifier, is_reserved
@@ -26,17 +27,19 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
+#: A joint's limits (rad or m; effort N.m or N) and its own stop mode (fmugen.model.stops).
+LIMIT_KEYS = ("lower", "upper", "effort", "stop")
 _MODEL_KEYS = {"name", "description", "gravity", "dh_convention", "reference"}
 _PARAMETER_KEYS = {"value", "unit", "description"}
 _LINK_KEYS = {
     "name", "joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "inertia_about",
-    "motor", "friction", "description", "inertia_check", *START_KEYS,
+    "motor", "friction", "description", "inertia_check", *START_KEYS, *LIMIT_KEYS,
 }
 _MOTOR_KEYS = {"inertia", "gear_ratio"}
 _FRICTION_KEYS = {"viscous", "motor_viscous"}
 _TENSOR_KEYS = {"xx", "yy", "zz", "xy", "xz", "yz"}
 _LAGRANGIAN_KEYS = {"coordinates", "kinetic", "potential", "forces"}
-_COORDINATE_KEYS = {"name", "type", "description", *START_KEYS}
+_COORDINATE_KEYS = {"name", "type", "description", *START_KEYS, *LIMIT_KEYS}
 #: Parameter names whose C value-reference name would be that of a built-in FMU variable.
 _BUILTIN_C_NAME = re.compile(r"^(?:(?:q|qd|qdd|u)_\d+|solver_.*)$")
 
@@ -85,9 +88,25 @@ class _Reader:
         """`` with the default parameter values`` if ``value`` depends on parameters, else ``""``."""
         return " with the default parameter values" if value.free_symbols else ""
 
-    def starts(self, field: str, table: dict) -> dict[str, float]:
-        """``start`` and ``start_velocity`` of a coordinate (expressions, at the parameter defaults)."""
-        return {k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k])) for k in START_KEYS if k in table}
+    def starts(self, field: str, table: dict) -> dict[str, object]:
+        """``start`` and ``start_velocity`` of a coordinate (expressions, at the parameter defaults),
+        its ``limits`` and its own ``stop`` (:data:`LIMIT_KEYS`) where given."""
+        values: dict[str, object] = {
+            k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k])) for k in START_KEYS if k in table}
+        bounds = {k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k]))
+                  for k in ("lower", "upper", "effort") if k in table}
+        if bounds.get("effort", 0.0) < 0:
+            raise self.fail(f"{field}.effort", f"must be >= 0, got {bounds['effort']:g}")
+        if bounds:
+            values["limits"] = Limits(bounds.get("lower"), bounds.get("upper"), bounds.get("effort"))
+        if "stop" in table:
+            from .stops import JOINT_STOP_VALUES
+
+            if table["stop"] not in JOINT_STOP_VALUES:
+                raise self.fail(f"{field}.stop", f"expected one of {', '.join(JOINT_STOP_VALUES)}, "
+                                f"got {table['stop']!r}")
+            values["stop"] = table["stop"]
+        return values
 
     def vector(self, field: str, value: object) -> sp.Matrix:
         if not isinstance(value, list) or len(value) != 3:

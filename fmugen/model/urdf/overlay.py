@@ -12,6 +12,8 @@ the field and the reason. The format::
     coulomb = 0.8               # Coulomb friction, N.m (N)                    -> friction_<joint>
     start = 0.5                 # initial position, rad (m): start of q[k]
     start_velocity = 0          # initial velocity, rad/s (m/s): start of qd[k]
+    stop = "penalty"            # this joint's stop at its <limit> ("impact", "penalty", "none";
+                                # default: that of joint_stops / --joint-stops)
 
     [friction]                  # smoothing of Coulomb friction, tanh(qd / v)
     coulomb_velocity = 0.01         # rad/s, revolute joints    -> coulomb_velocity
@@ -78,7 +80,7 @@ class Overlay:
     joints: dict[str, dict[str, float]] = field(default_factory=dict)
     friction: dict[str, float] = field(default_factory=dict)
     forces: tuple[ForcePoint, ...] = ()
-    starts: dict[str, dict[str, float]] = field(default_factory=dict)  # joint -> start, start_velocity
+    starts: dict[str, dict[str, float]] = field(default_factory=dict)  # joint -> start, start_velocity, stop
     experiment: Experiment = field(default_factory=Experiment)
     base: dict[str, tuple[float, ...]] = field(default_factory=dict)  # the [base] table's vectors
 
@@ -158,12 +160,19 @@ def read_overlay(path: Path) -> Overlay:
     starts: dict[str, dict[str, float]] = {}
     for name, table in _table(path, "joints", data.get("joints", {})).items():
         where = f"joints.{name}"
-        values = _table(path, where, table, JOINT_KEYS + START_KEYS)
+        values = _table(path, where, table, JOINT_KEYS + START_KEYS + ("stop",))
         joints[name] = {
             key: _number(path, f"{where}.{key}", values[key], "positive" if key == "gear_ratio" else "non-negative")
             for key in JOINT_KEYS if key in values
         }
         starts[name] = {key: _number(path, f"{where}.{key}", values[key], "any") for key in START_KEYS if key in values}
+        if "stop" in values:  # the joint's own stop mode (fmugen.model.stops), beside its start state
+            from ..stops import JOINT_STOP_VALUES
+
+            if values["stop"] not in JOINT_STOP_VALUES:
+                raise ModelError(path, f"{where}.stop",
+                                 f"expected one of {', '.join(JOINT_STOP_VALUES)}, got {values['stop']!r}")
+            starts[name]["stop"] = values["stop"]
     friction = {
         key: _number(path, f"friction.{key}", value, "positive")
         for key, value in _table(path, "friction", data.get("friction", {}), FRICTION_KEYS).items()
