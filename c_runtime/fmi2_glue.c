@@ -407,14 +407,18 @@ fmi2Status fmi2NewDiscreteStates(fmi2Component c, fmi2EventInfo *eventInfo)
         fmugen_log_error(inst, FMUGEN_STATUS_ERROR, "%s: eventInfo is NULL", func);
         return fmi2Error;
     }
-    /* No events, no discrete states. */
-    eventInfo->newDiscreteStatesNeeded = fmi2False;
-    eventInfo->terminateSimulation = fmi2False;
-    eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
-    eventInfo->valuesOfContinuousStatesChanged = fmi2False;
-    eventInfo->nextEventTimeDefined = fmi2False;
-    eventInfo->nextEventTime = 0.0;
-    END(FMUGEN_STATUS_OK);
+    {
+        /* the stops' impacts, rests and releases (none without stops); no time events */
+        int x_changed = 0;
+        fmugen_status status = fmugen_handle_events(inst, &x_changed);
+        eventInfo->newDiscreteStatesNeeded = fmi2False;
+        eventInfo->terminateSimulation = fmi2False;
+        eventInfo->nominalsOfContinuousStatesChanged = fmi2False;
+        eventInfo->valuesOfContinuousStatesChanged = x_changed ? fmi2True : fmi2False;
+        eventInfo->nextEventTimeDefined = fmi2False;
+        eventInfo->nextEventTime = 0.0;
+        END(status);
+    }
 }
 
 fmi2Status fmi2EnterContinuousTimeMode(fmi2Component c)
@@ -462,8 +466,7 @@ fmi2Status fmi2GetDerivatives(fmi2Component c, fmi2Real derivatives[], size_t nx
 fmi2Status fmi2GetEventIndicators(fmi2Component c, fmi2Real eventIndicators[], size_t ni)
 {
     BEGIN(F_GetEventIndicators, "fmi2GetEventIndicators(ni=%lu)", (unsigned long)ni);
-    (void)eventIndicators;
-    END(fmugen_check_event_indicators(inst, func, ni));
+    END(fmugen_get_event_indicators(inst, func, eventIndicators, ni));
 }
 
 fmi2Status fmi2GetContinuousStates(fmi2Component c, fmi2Real x[], size_t nx)

@@ -371,7 +371,7 @@ fmi3Status fmi3DeserializeFMUState(fmi3Instance instance, const fmi3Byte seriali
     END(fmugen_deserialize(inst, func, serializedState, size, FMUState));
 }
 
-/* ---- Events (there are none) ---- */
+/* ---- Events (the stops', none without them) ---- */
 
 fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discreteStatesNeedUpdate,
                                     fmi3Boolean *terminateSimulation,
@@ -386,13 +386,17 @@ fmi3Status fmi3UpdateDiscreteStates(fmi3Instance instance, fmi3Boolean *discrete
         nextEventTimeDefined == NULL || nextEventTime == NULL) {
         FAIL("%s: an output argument is NULL", func);
     }
-    *discreteStatesNeedUpdate = fmi3False;
-    *terminateSimulation = fmi3False;
-    *nominalsOfContinuousStatesChanged = fmi3False;
-    *valuesOfContinuousStatesChanged = fmi3False;
-    *nextEventTimeDefined = fmi3False;
-    *nextEventTime = 0.0;
-    END(FMUGEN_STATUS_OK);
+    {
+        int x_changed = 0;
+        fmugen_status status = fmugen_handle_events(inst, &x_changed);
+        *discreteStatesNeedUpdate = fmi3False;
+        *terminateSimulation = fmi3False;
+        *nominalsOfContinuousStatesChanged = fmi3False;
+        *valuesOfContinuousStatesChanged = x_changed ? fmi3True : fmi3False;
+        *nextEventTimeDefined = fmi3False;
+        *nextEventTime = 0.0;
+        END(status);
+    }
 }
 
 /* ---- Model exchange ---- */
@@ -443,8 +447,7 @@ fmi3Status fmi3GetEventIndicators(fmi3Instance instance, fmi3Float64 eventIndica
                                   size_t nEventIndicators)
 {
     BEGIN(F_GetEventIndicators, "fmi3GetEventIndicators(n=%lu)", (unsigned long)nEventIndicators);
-    (void)eventIndicators;
-    END(fmugen_check_event_indicators(inst, func, nEventIndicators));
+    END(fmugen_get_event_indicators(inst, func, eventIndicators, nEventIndicators));
 }
 
 fmi3Status fmi3GetContinuousStates(fmi3Instance instance, fmi3Float64 continuousStates[],
@@ -469,7 +472,7 @@ fmi3Status fmi3GetNumberOfEventIndicators(fmi3Instance instance, size_t *nEventI
     if (nEventIndicators == NULL) {
         FAIL("%s: nEventIndicators is NULL", func);
     }
-    *nEventIndicators = 0;
+    *nEventIndicators = FMUGEN_N_EVENT_INDICATORS;
     END(FMUGEN_STATUS_OK);
 }
 

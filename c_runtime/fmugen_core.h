@@ -277,6 +277,7 @@ typedef enum {
     FMUGEN_KIND_PARAMETER,  /* model parameter index                (FMUGEN_ROLE_TUNABLE) */
     FMUGEN_KIND_ENERGY,     /* T, U, E: index 0, 1, 2               (FMUGEN_ROLE_OUTPUT) */
     FMUGEN_KIND_DERIVATIVE, /* der(x[index])                        (FMUGEN_ROLE_DERIVATIVE) */
+    FMUGEN_KIND_LIMIT,      /* stop_*, u_applied: the stops' and clips' outputs (FMUGEN_ROLE_OUTPUT) */
     FMUGEN_KIND_SOLVER,     /* solver.rtol, .atol, .max_step: 0, 1, 2 (FMUGEN_ROLE_FIXED) */
     FMUGEN_KIND_INTEGRATOR, /* the Enumeration solver.integrator */
     FMUGEN_KIND_TIME,       /* FMI 3's independent variable (an FMI 2 FMU has none) */
@@ -317,6 +318,37 @@ int fmugen_rhs(void *ctx, double t, const double *y, double *dydt);
  * step); 0 if it is zero or not finite. A fixed base's x is left alone (1). */
 int fmugen_normalise_configuration(double *x);
 
+/* ---- Joint stops and effort clips (fmugen_stops.c) ----
+ * A config without them defines none of FMUGEN_N_STOPS, FMUGEN_N_CLIPS,
+ * FMUGEN_N_EVENT_INDICATORS: they are 0 here and the file is empty. The modes of
+ * the impact stops are the Reals stop_mode[k] (so FMU states carry them). */
+#ifndef FMUGEN_N_STOPS
+#define FMUGEN_N_STOPS 0
+#define FMUGEN_N_CLIPS 0
+#define FMUGEN_N_EVENT_INDICATORS 0
+#define FMUGEN_SLOT_LIMITS 0
+#define FMUGEN_N_LIMIT_OUTPUTS 0
+#endif
+#define FMUGEN_HAS_LIMITS (FMUGEN_N_STOPS + FMUGEN_N_CLIPS > 0)
+#define FMUGEN_ERR_CYCLE (-100) /* fmugen_stops_update found no settled modes */
+/* At most this many events (impacts, rests, releases) in one doStep. */
+#define FMUGEN_MAX_EVENTS_PER_STEP 10000
+/* Root finding in doStep: the event time to this many seconds (or 60 iterations). */
+#define FMUGEN_EVENT_TIME_TOL 1e-12
+#if FMUGEN_HAS_LIMITS
+/* qdd[NV] of x with the instance's inputs (clipped), parameters and modes; torque[j] (NULL:
+ * not wanted) each stop's force. Returns the generated code's status. */
+int fmugen_stop_dynamics(const fmugen_instance *inst, const double *x, double *qdd,
+                         double *torque);
+/* The FMUGEN_N_EVENT_INDICATORS indicators of x into z. */
+int fmugen_event_indicators(const fmugen_instance *inst, const double *x, double *z);
+/* Impacts, rests and releases at x (the modes in the instance): x and the modes updated;
+ * *changed |= 1 if x changed, 2 if a mode did. */
+int fmugen_stops_update(fmugen_instance *inst, double *x, int *changed);
+/* stop_torque, the indicators and u_applied of the current state into their slots. */
+fmugen_status fmugen_compute_limit_outputs(fmugen_instance *inst);
+#endif
+
 /* ---- Values (fmugen_values.c) ---- */
 int fmugen_args_ok(const fmugen_instance *inst, const char *func, const void *vr, size_t nvr,
                    const void *value);
@@ -339,7 +371,12 @@ fmugen_status fmugen_get_x(fmugen_instance *inst, const char *func, double x[], 
 fmugen_status fmugen_get_dx(fmugen_instance *inst, const char *func, double dx[], size_t nx);
 fmugen_status fmugen_get_nominals(fmugen_instance *inst, const char *func, double x[],
                                   size_t nx);
-fmugen_status fmugen_check_event_indicators(fmugen_instance *inst, const char *func, size_t ni);
+/* The event indicators (fmugen_stops.c) of the current state; ni must be their number. */
+fmugen_status fmugen_get_event_indicators(fmugen_instance *inst, const char *func, double z[],
+                                          size_t ni);
+/* At an event (model exchange's NewDiscreteStates / UpdateDiscreteStates, the end of
+ * initialization): impacts, rests and releases; *x_changed whether the states jumped. */
+fmugen_status fmugen_handle_events(fmugen_instance *inst, int *x_changed);
 
 /* ---- FMU state (fmugen_fmustate.c) ---- */
 size_t fmugen_fmustate_size(void);

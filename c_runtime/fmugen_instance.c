@@ -208,7 +208,13 @@ fmugen_status fmugen_exit_initialization(fmugen_instance *inst)
         inst->state = ST_ERROR;
         return status;
     }
-    status = fmugen_worse(status, fmugen_compute_derivatives(inst, dx));
+    if (FMUGEN_N_STOPS > 0) { /* a joint that starts on a limit, pressed into it, rests */
+        int x_changed;
+        status = fmugen_worse(status, fmugen_handle_events(inst, &x_changed));
+    }
+    if (status <= FMUGEN_STATUS_WARNING) {
+        status = fmugen_worse(status, fmugen_compute_derivatives(inst, dx));
+    }
     if (status <= FMUGEN_STATUS_WARNING) {
         status = fmugen_worse(status, fmugen_compute_outputs(inst));
     }

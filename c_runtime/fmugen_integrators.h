@@ -25,6 +25,7 @@ typedef int (*fmugen_rhs_fn)(void *ctx, double t, const double *y, double *dydt)
 #define FMUGEN_INTEG_ERR_NONFINITE (-3)      /* NaN/Inf in y or dydt (see bad_index) */
 #define FMUGEN_INTEG_ERR_STEP_UNDERFLOW (-4) /* step size became too small */
 #define FMUGEN_INTEG_ERR_MAX_STEPS (-5)      /* step budget exhausted */
+#define FMUGEN_INTEG_ERR_EVENTS (-7)         /* too many stop events (fmugen_solver.c) */
 
 typedef struct {
     long accepted;   /* accepted steps */

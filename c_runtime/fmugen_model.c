@@ -173,6 +173,17 @@ int fmugen_normalise_configuration(double *x)
     return 1;
 }
 
+/* qdd of x = [q, qd] with the instance's inputs and parameters: the generated forward dynamics,
+ * or with the joint stops and effort clips (fmugen_stops.c) where the model has them. */
+static int dynamics(const fmugen_instance *inst, const double *x, double *qdd)
+{
+#if FMUGEN_HAS_LIMITS
+    return fmugen_stop_dynamics(inst, x, qdd, NULL);
+#else
+    return FMUGEN_FORWARD_DYNAMICS(&inst->prepared, x, x + NQ, &inst->r[FMUGEN_SLOT_INPUT], qdd);
+#endif
+}
+
 /* dx = [dq/dt, forward_dynamics(p, q, qd, u)] at the current state and inputs;
  * dx must not alias the state. */
 fmugen_status fmugen_compute_derivatives(const fmugen_instance *inst, double *dx)
@@ -181,8 +192,7 @@ fmugen_status fmugen_compute_derivatives(const fmugen_instance *inst, double *dx
 
     rc = configuration_rate(inst, &inst->r[FMUGEN_SLOT_Q], dx);
     if (rc == FMUGEN_OK) {
-        rc = FMUGEN_FORWARD_DYNAMICS(&inst->prepared, &inst->r[FMUGEN_SLOT_Q],
-                                     &inst->r[FMUGEN_SLOT_QD], &inst->r[FMUGEN_SLOT_INPUT], dx + NQ);
+        rc = dynamics(inst, &inst->r[FMUGEN_SLOT_Q], dx + NQ);
     }
     if (rc != FMUGEN_OK) {
         fmugen_log_dynamics_failure(inst, rc, inst->time);
@@ -208,6 +218,32 @@ int fmugen_rhs(void *ctx, double t, const double *y, double *dydt)
     if (rc != FMUGEN_OK) {
         return rc;
     }
-    return FMUGEN_FORWARD_DYNAMICS(&inst->prepared, y, y + NQ,
-                                   &inst->r[FMUGEN_SLOT_INPUT], dydt + NQ);
+    return dynamics(inst, y, dydt + NQ);
+}
+
+fmugen_status fmugen_handle_events(fmugen_instance *inst, int *x_changed)
+{
+#if FMUGEN_N_STOPS
+    double x[NX], saved[FMUGEN_NREAL];
+    int changed = 0, rc;
+    memcpy(saved, inst->r, sizeof saved);
+    memcpy(x, &inst->r[FMUGEN_SLOT_Q], sizeof x);
+    rc = fmugen_stops_update(inst, x, &changed);
+    if (rc != FMUGEN_OK) {
+        memcpy(inst->r, saved, sizeof saved); /* nothing changes */
+        if (rc == FMUGEN_ERR_CYCLE) {
+            fmugen_log_error(inst, FMUGEN_STATUS_ERROR,
+                             "the joint stops' modes do not settle at t=%.9g", inst->time);
+        } else {
+            fmugen_log_dynamics_failure(inst, rc, inst->time);
+        }
+        return FMUGEN_STATUS_ERROR;
+    }
+    memcpy(&inst->r[FMUGEN_SLOT_Q], x, sizeof x);
+    *x_changed = (changed & 1) != 0;
+#else
+    *x_changed = 0;
+    (void)inst;
+#endif
+    return FMUGEN_STATUS_OK;
 }

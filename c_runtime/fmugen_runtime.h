@@ -44,4 +44,24 @@ typedef struct {
     const char *description;
 } fmugen_enum_item;
 
+/* A joint stop (fmugen_stops.c): the stopped coordinate's index in q and in qd, its limits,
+ * its mode and the slots of its outputs (-1: it has none; a penalty stop has no mode and no
+ * event indicators). */
+#define FMUGEN_STOP_IMPACT 1
+#define FMUGEN_STOP_PENALTY 2
+typedef struct {
+    const char *joint;
+    int q, v;
+    double lower, upper;
+    int mode;
+    int slot_torque, slot_mode, slot_lower, slot_upper;
+} fmugen_stop;
+
+/* An effort clip: u[u] limited to [-effort, effort], the applied value in slot. */
+typedef struct {
+    int u;
+    double effort;
+    int slot;
+} fmugen_clip;
+
 #endif /* FMUGEN_RUNTIME_H */

@@ -55,6 +55,7 @@ static const block BLOCKS[] = {
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_POTENTIAL, 1},
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_ENERGY, 1},
     {FMUGEN_KIND_DERIVATIVE, FMUGEN_SLOT_DER, NX},
+    {FMUGEN_KIND_LIMIT, FMUGEN_SLOT_LIMITS, FMUGEN_N_LIMIT_OUTPUTS},
     {FMUGEN_KIND_SOLVER, FMUGEN_SLOT_RTOL, 1},
     {FMUGEN_KIND_SOLVER, FMUGEN_SLOT_ATOL, 1},
     {FMUGEN_KIND_SOLVER, FMUGEN_SLOT_MAX_STEP, 1},
@@ -104,7 +105,8 @@ int fmugen_is_real(fmugen_slot s)
 
 int fmugen_is_calculated(fmugen_slot s)
 {
-    return s.kind == FMUGEN_KIND_ENERGY || s.kind == FMUGEN_KIND_DERIVATIVE;
+    return s.kind == FMUGEN_KIND_ENERGY || s.kind == FMUGEN_KIND_DERIVATIVE ||
+           s.kind == FMUGEN_KIND_LIMIT;
 }
 
 const char *fmugen_vr_name(const fmugen_instance *inst, unsigned int vr)
@@ -130,6 +132,7 @@ static int role_of(fmugen_kind kind)
     case FMUGEN_KIND_PARAMETER:
         return FMUGEN_ROLE_TUNABLE;
     case FMUGEN_KIND_ENERGY:
+    case FMUGEN_KIND_LIMIT:
         return FMUGEN_ROLE_OUTPUT;
     case FMUGEN_KIND_DERIVATIVE:
         return FMUGEN_ROLE_DERIVATIVE;

@@ -133,6 +133,156 @@ static int step_acceptable(const fmugen_instance *inst, const char *func, double
     return 1;
 }
 
+#if FMUGEN_N_EVENT_INDICATORS
+/* x integrated over [0, h] of step-local time by solver.integrator (dopri5 or rk4), the
+ * budget of internal steps shared by the whole doStep; the statistics added to *total. */
+static int integrate_span(fmugen_instance *inst, double *x, double h, double *h_carry,
+                          long *budget, fmugen_integ_stats *total, fmugen_integ_stats *st)
+{
+    int rc;
+    if (*budget <= 0) {
+        st->t_fail = 0.0;
+        st->accepted = total->accepted;
+        st->rejected = total->rejected;
+        return FMUGEN_INTEG_ERR_MAX_STEPS;
+    }
+    if (inst->integrator == FMUGEN_INTEGRATOR_DOPRI5) {
+        rc = fmugen_dopri5(fmugen_rhs, inst, NX, 0.0, h, x, inst->r[FMUGEN_SLOT_RTOL],
+                           inst->r[FMUGEN_SLOT_ATOL], inst->r[FMUGEN_SLOT_MAX_STEP], *budget,
+                           h_carry, inst->work, st);
+    } else {
+        rc = fmugen_rk4(fmugen_rhs, inst, NX, 0.0, h, x, inst->r[FMUGEN_SLOT_MAX_STEP], *budget,
+                        inst->work, st);
+    }
+    *budget -= st->accepted + st->rejected;
+    total->accepted += st->accepted;
+    total->rejected += st->rejected;
+    total->rhs_evals += st->rhs_evals;
+    if (st->accepted > 0) {
+        total->h_min = total->h_min > 0.0 && total->h_min < st->h_min ? total->h_min : st->h_min;
+        total->h_max = total->h_max > st->h_max ? total->h_max : st->h_max;
+    }
+    return rc;
+}
+
+/* The smallest of the indicators in set[] at x (those that fall through 0 in a span). */
+static int lowest_indicator(const fmugen_instance *inst, const double *x, const int *set, int n,
+                            double *g)
+{
+    double z[FMUGEN_N_EVENT_INDICATORS];
+    int i, rc = fmugen_event_indicators(inst, x, z);
+    *g = z[set[0]];
+    for (i = 1; i < n; i++) {
+        *g = z[set[i]] < *g ? z[set[i]] : *g;
+    }
+    return rc;
+}
+
+/* The step with joint stops (fmugen_stops.c): spans of at most solver.max_step; where an event
+ * indicator falls from >= 0 to < 0 over a span, the Illinois method (regula falsi that halves
+ * the stale end) on the integration from the span's start finds the first time it does to
+ * FMUGEN_EVENT_TIME_TOL, the state just past it gets the impact, rest or release, and the step
+ * continues from there with a fresh step size. x and the modes (in the instance's r) are
+ * advanced; the caller restores the modes on failure. */
+static int integrate_with_events(fmugen_instance *inst, double *x, double H, double *h_carry,
+                                 fmugen_integ_stats *total, long *events)
+{
+    double z0[FMUGEN_N_EVENT_INDICATORS], z1[FMUGEN_N_EVENT_INDICATORS];
+    double x1[NX], xc[NX], xb[NX], s = 0.0, max_step = inst->r[FMUGEN_SLOT_MAX_STEP];
+    long budget = FMUGEN_MAX_STEPS_PER_CALL;
+    fmugen_integ_stats st;
+    int set[FMUGEN_N_EVENT_INDICATORS], rc, i, n;
+
+    memset(total, 0, sizeof *total);
+    total->bad_index = -1;
+    rc = fmugen_event_indicators(inst, x, z0);
+    while (rc == FMUGEN_OK && s < H) {
+        double span = H - s < max_step ? H - s : max_step, hc = *h_carry;
+        memcpy(x1, x, sizeof x1);
+        rc = integrate_span(inst, x1, span, &hc, &budget, total, &st);
+        if (rc == FMUGEN_INTEG_OK) {
+            rc = fmugen_event_indicators(inst, x1, z1);
+            rc = rc == FMUGEN_OK ? FMUGEN_INTEG_OK : FMUGEN_INTEG_ERR_RHS;
+            st.rhs_status = rc == FMUGEN_INTEG_OK ? 0 : rc;
+        }
+        if (rc != FMUGEN_INTEG_OK) {
+            st.t_fail += s;
+            *total = st;
+            return rc;
+        }
+        for (i = 0, n = 0; i < FMUGEN_N_EVENT_INDICATORS; i++) {
+            if (z0[i] >= 0.0 && z1[i] < 0.0) {
+                set[n++] = i;
+            }
+        }
+        if (n == 0) {
+            memcpy(x, x1, sizeof x1);
+            memcpy(z0, z1, sizeof z0);
+            *h_carry = hc;
+            s = span == H - s ? H : s + span;
+            continue;
+        }
+        {
+            double a = 0.0, b = span, ga, gb, gc, c;
+            int it, side = 0, changed = 0;
+            (void)lowest_indicator(inst, x, set, n, &ga);
+            (void)lowest_indicator(inst, x1, set, n, &gb);
+            memcpy(xb, x1, sizeof xb);
+            for (it = 0; it < 60 && b - a > FMUGEN_EVENT_TIME_TOL; it++) {
+                double h0 = 0.0;
+                c = gb != ga ? b - gb * (b - a) / (gb - ga) : 0.5 * (a + b);
+                if (!(c > a && c < b)) {
+                    c = 0.5 * (a + b);
+                }
+                memcpy(xc, x, sizeof xc);
+                rc = integrate_span(inst, xc, c, &h0, &budget, total, &st);
+                if (rc == FMUGEN_INTEG_OK) {
+                    rc = lowest_indicator(inst, xc, set, n, &gc) == FMUGEN_OK ? FMUGEN_INTEG_OK
+                                                                             : FMUGEN_INTEG_ERR_RHS;
+                }
+                if (rc != FMUGEN_INTEG_OK) {
+                    st.t_fail += s;
+                    *total = st;
+                    return rc;
+                }
+                if (gc < 0.0) {
+                    b = c;
+                    gb = gc;
+                    memcpy(xb, xc, sizeof xb);
+                    ga = side == -1 ? 0.5 * ga : ga;
+                    side = -1;
+                } else {
+                    a = c;
+                    ga = gc;
+                    gb = side == 1 ? 0.5 * gb : gb;
+                    side = 1;
+                }
+            }
+            rc = fmugen_stops_update(inst, xb, &changed);
+            if (rc != FMUGEN_OK) {
+                st.t_fail = s + b;
+                st.rhs_status = rc;
+                *total = st;
+                return FMUGEN_INTEG_ERR_RHS;
+            }
+            memcpy(x, xb, sizeof xb);
+            s += b;
+            *h_carry = 0.0; /* the motion is not smooth across the event */
+            if (++*events > FMUGEN_MAX_EVENTS_PER_STEP) {
+                return FMUGEN_INTEG_ERR_EVENTS;
+            }
+            rc = fmugen_event_indicators(inst, x, z0);
+        }
+    }
+    if (rc != FMUGEN_OK && rc != FMUGEN_INTEG_OK) {
+        total->rhs_status = rc;
+        total->t_fail = s;
+        return FMUGEN_INTEG_ERR_RHS;
+    }
+    return FMUGEN_INTEG_OK;
+}
+#endif
+
 fmugen_status fmugen_do_step(fmugen_instance *inst, const char *func, double t, double h)
 {
     fmugen_integ_stats st;
@@ -174,18 +324,42 @@ fmugen_status fmugen_do_step(fmugen_instance *inst, const char *func, double t, 
     memcpy(x, &inst->r[FMUGEN_SLOT_Q], sizeof x);
     h_carry = inst->h_carry;
     method = fmugen_integrator_name(inst->integrator);
+#if FMUGEN_N_EVENT_INDICATORS
+    if (inst->integrator == FMUGEN_INTEGRATOR_DOPRI5 || inst->integrator == FMUGEN_INTEGRATOR_RK4) {
+        double modes[FMUGEN_NREAL];
+        long events = 0;
+        memcpy(modes, inst->r, sizeof modes);
+        rc = integrate_with_events(inst, x, t1 - t0, &h_carry, &st, &events);
+        if (rc != FMUGEN_INTEG_OK) {
+            memcpy(inst->r, modes, sizeof modes); /* the modes of the step's start */
+        }
+        if (rc == FMUGEN_INTEG_ERR_EVENTS) {
+            fmugen_log_error(inst, ERR, "%s: more than %d stop events in one step from t=%.9g: "
+                             "use shorter communication steps", func,
+                             FMUGEN_MAX_EVENTS_PER_STEP, t0);
+            inst->state = ST_ERROR;
+            return ERR;
+        }
+    } else if (inst->integrator == FMUGEN_INTEGRATOR_DOPRI5) {
+#else
     if (inst->integrator == FMUGEN_INTEGRATOR_DOPRI5) {
+#endif
         rc = fmugen_dopri5(fmugen_rhs, inst, NX, 0.0, t1 - t0, x, inst->r[FMUGEN_SLOT_RTOL],
                            inst->r[FMUGEN_SLOT_ATOL], inst->r[FMUGEN_SLOT_MAX_STEP],
                            FMUGEN_MAX_STEPS_PER_CALL, &h_carry, inst->work, &st);
     } else if (inst->integrator == FMUGEN_INTEGRATOR_RK4) {
         rc = fmugen_rk4(fmugen_rhs, inst, NX, 0.0, t1 - t0, x, inst->r[FMUGEN_SLOT_MAX_STEP],
                         FMUGEN_MAX_STEPS_PER_CALL, inst->work, &st);
-#if FMUGEN_DERIVATIVES
+#if FMUGEN_DERIVATIVES && !FMUGEN_HAS_LIMITS
     } else if (inst->integrator == FMUGEN_INTEGRATOR_SYMPLECTIC) {
         rc = fmugen_symplectic(inst, 0.0, t1 - t0, x, inst->r[FMUGEN_SLOT_MAX_STEP],
                                FMUGEN_MAX_STEPS_PER_CALL, inst->symplectic_work, &st);
 #endif
+    } else if (FMUGEN_HAS_LIMITS) {
+        fmugen_log_error(inst, ERR, "%s: " FMUGEN_INTEGRATOR_VARIABLE " %d (%s) does not handle the "
+                         "joint stops or effort clips: use dopri5 or rk4", func, inst->integrator,
+                         method ? method : "?");
+        return ERR;
     } else {
         fmugen_log_error(inst, ERR, "%s: invalid " FMUGEN_INTEGRATOR_VARIABLE " %d", func, inst->integrator);
         inst->state = ST_ERROR;

@@ -38,7 +38,7 @@ fmugen_status fmugen_get_reals(fmugen_instance *inst, const char *func, const un
                                size_t nvr, double value[])
 {
     size_t i;
-    int need_outputs = 0, need_derivatives = 0;
+    int need_outputs = 0, need_derivatives = 0, need_limits = 0;
 
     if (!fmugen_args_ok(inst, func, vr, nvr, value)) {
         fmugen_trace_reals(inst, func, vr, nvr, NULL);
@@ -53,7 +53,16 @@ fmugen_status fmugen_get_reals(fmugen_instance *inst, const char *func, const un
         }
         need_outputs |= s.kind == FMUGEN_KIND_ENERGY;
         need_derivatives |= s.kind == FMUGEN_KIND_DERIVATIVE;
+        need_limits |= s.kind == FMUGEN_KIND_LIMIT;
     }
+#if FMUGEN_HAS_LIMITS
+    if (need_limits && fmugen_compute_limit_outputs(inst) > FMUGEN_STATUS_WARNING) {
+        fmugen_trace_reals(inst, func, vr, nvr, NULL);
+        return ERR;
+    }
+#else
+    (void)need_limits;
+#endif
     /* Calculated values follow the current state whenever they are read. */
     if (need_outputs && fmugen_compute_outputs(inst) > FMUGEN_STATUS_WARNING) {
         fmugen_trace_reals(inst, func, vr, nvr, NULL);
@@ -310,12 +319,30 @@ fmugen_status fmugen_get_nominals(fmugen_instance *inst, const char *func, doubl
     return FMUGEN_STATUS_OK;
 }
 
-fmugen_status fmugen_check_event_indicators(fmugen_instance *inst, const char *func, size_t ni)
+fmugen_status fmugen_get_event_indicators(fmugen_instance *inst, const char *func, double z[],
+                                          size_t ni)
 {
-    if (ni != 0) {
-        fmugen_log_error(inst, ERR, "%s: ni=%lu but the FMU has no event indicators", func,
-                         (unsigned long)ni);
+    if (ni != (size_t)FMUGEN_N_EVENT_INDICATORS) {
+        fmugen_log_error(inst, ERR, "%s: ni=%lu but the FMU has %d event indicators", func,
+                         (unsigned long)ni, FMUGEN_N_EVENT_INDICATORS);
         return ERR;
     }
+#if FMUGEN_N_EVENT_INDICATORS
+    if (z == NULL) {
+        fmugen_log_error(inst, ERR, "%s: eventIndicators is NULL", func);
+        return ERR;
+    }
+    {
+        double zz[FMUGEN_N_EVENT_INDICATORS];
+        int rc = fmugen_event_indicators(inst, &inst->r[FMUGEN_SLOT_Q], zz);
+        if (rc != FMUGEN_OK) {
+            fmugen_log_dynamics_failure(inst, rc, inst->time);
+            return ERR;
+        }
+        memcpy(z, zz, sizeof zz);
+    }
+#else
+    (void)z;
+#endif
     return FMUGEN_STATUS_OK;
 }

@@ -55,7 +55,13 @@ def _model_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", type=Path, help="model file (.toml or .urdf) or a bundled model's name")
     options = [parser.add_argument(
         "--parameters", type=Path, metavar="TOML",
-        help="new parameter values: a [parameters] table of name = number (fmugen identify -o)")]
+        help="new parameter values: a [parameters] table of name = number (fmugen identify -o)"),
+        parser.add_argument(
+            "--joint-stops", nargs="?", const="impact", choices=("impact", "penalty"), metavar="MODE",
+            help="the joints' position limits act as stops: impact (default; velocity jumps, events) or penalty "
+                 "(a spring-damper beyond the limit); a joint's own stop key overrides it"),
+        parser.add_argument("--clip-effort", action="store_true",
+                            help="limit each generalized force to its joint's effort limit (output u_applied[k])")]
     urdf = parser.add_argument_group("URDF options")
     options += [
         urdf.add_argument("--actuators", type=Path, metavar="TOML",

@@ -68,7 +68,8 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivat
         name=dyn.name,
         guid=guid,
         n=dyn.dof,
-        n_params=len(dyn.parameters),
+        n_params=sum(1 for v in table if v.role == "TUNABLE"),  # the model's, then the stops'
+        **_limits(dyn, table),
         n_inputs=dyn.nv + len(dyn.inputs),
         nv=dyn.nv if dyn.floating_base else None,
         quaternion=QUATERNION,
@@ -85,6 +86,34 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivat
         variables=table,
         reals=reals,
     )
+
+
+def _limits(dyn: Dynamics, table: tuple[Variable, ...]) -> dict:
+    """The config's stops and effort clips (``fmugen_stop``, ``fmugen_clip`` records) with the
+    slots of their outputs and parameters; empty for a model without either."""
+    slot = {v.name: v.vr for v in table}
+    coords = dyn.model.coordinates
+    kq, kv = dyn.dof - len(coords), dyn.nv - len(coords)  # the joints' offsets (a floating base's)
+    stops, clips = [], []
+    for k, c in enumerate(coords):
+        i = f"[{kq + k + 1}]"
+        if c.stop:
+            stops.append(dict(joint=c.name, q=kq + k, v=kv + k, lower=_number(c.limits.lower),
+                              upper=_number(c.limits.upper), mode=c.stop,
+                              slots=[slot.get(f"stop_{n}{i}", -1) for n in ("torque", "mode", "lower", "upper")]))
+        if c.clip_effort:
+            clips.append(dict(u=kv + k, effort=_number(c.limits.effort), slot=slot[f"u_applied[{kv + k + 1}]"]))
+    outputs = [v.vr for v in table if v.name.startswith(("stop_", "u_applied["))]
+    return dict(stops=stops, clips=clips, n_event_indicators=2 * sum(c.stop == "impact" for c in coords),
+                limit_slots=(outputs[0], len(outputs)) if outputs else (0, 0),
+                stop_parameters=[(n.upper(), slot.get(f"stops.{n}", -1))
+                                 for n in ("restitution", "v_min", "stiffness", "damping")])
+
+
+def event_indicators(table: tuple[Variable, ...]) -> list[Variable]:
+    """The event indicators, in their order in fmi2GetEventIndicators / fmi3GetEventIndicators:
+    each impact stop's lower, then upper."""
+    return [v for v in table if v.name.startswith(("stop_lower[", "stop_upper["))]
 
 
 def left_out(derivatives: bool) -> str:
@@ -211,6 +240,8 @@ def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, sou
         log_categories=[dict(name=n, description=d) for n, _, d in LOG_CATEGORIES],
         variables=variables,
         experiment=default_experiment(dyn),
+        n_event_indicators=len(event_indicators(table)),
+        event_indicators=[v.vr for v in event_indicators(table)],
         **_structure(table, fmi_version),
     )
 

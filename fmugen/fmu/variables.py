@@ -135,11 +135,13 @@ def _limit_notes(c: Coordinate) -> tuple[str, str, str]:
     limits = c.limits or Limits()
     position = velocity = effort = ""
     if limits.lower is not None and limits.upper is not None:
-        position = f"; URDF limits [{limits.lower:g}, {limits.upper:g}] {c.unit}, not enforced (no end stops)"
+        acts = f"a stop ({c.stop})" if c.stop else "not enforced (no end stops)"
+        position = f"; URDF limits [{limits.lower:g}, {limits.upper:g}] {c.unit}, {acts}"
     if limits.velocity:
         velocity = f"; URDF velocity limit {limits.velocity:g} {c.rate_unit}, not enforced"
     if limits.effort:
         effort = f"; URDF effort limit {limits.effort:g} {c.force_unit} (min -{limits.effort:g}, max {limits.effort:g})"
+        effort += ", clipped (u_applied)" if c.clip_effort else ""
     return position, velocity, effort
 
 
@@ -173,6 +175,33 @@ def _base_rows(add, base: FloatingBase) -> tuple[list, list, list]:
                   f"{base.name} in the base frame, {axis}"))
         acc.append((rate + "2", f"derivative of qd[{k}] ({kind} acceleration in the base frame, {axis})"))
     return qd, u, acc
+
+
+#: The stops' tunable parameters: (name, default, description); units from the stopped joints.
+STOP_PARAMETERS = {
+    "impact": (("stops.restitution", 0.5, None, "coefficient of restitution e of the impact stops, in [0, 1]: "
+                "the joint's velocity after an impact is -e times the one before"),
+               ("stops.v_min", 1e-3, "rate", "the Zeno guard: a joint that would leave an impact stop slower "
+                "than this rests in it instead (Reference-FMUs' BouncingBall V_MIN)")),
+    "penalty": (("stops.stiffness", 1e5, "stiffness", "stiffness k of the penalty stops: the force beyond a limit is "
+                 "d (k + c d') for the depth d, never pulling"),
+                ("stops.damping", 1e3, "damping", "damping c of the penalty stops (Hunt-Crossley: it grows with the "
+                 "depth, so the force is continuous at contact)")),
+}
+
+
+def _stop_parameters(coords: tuple[Coordinate, ...]) -> list[tuple[str, float, str | None, str]]:
+    """The rows of :data:`STOP_PARAMETERS` for the modes the model's stops use, with the units of
+    its first stopped joint of that mode (rad or m)."""
+    rows = []
+    for mode, parameters in STOP_PARAMETERS.items():
+        joint = next((c for c in coords if c.stop == mode), None)
+        if joint is None:
+            continue
+        units = {None: None, "rate": joint.rate_unit, "stiffness": f"{joint.force_unit}/{joint.unit}",
+                 "damping": f"{joint.force_unit}.s/{joint.unit}2"}
+        rows += [(name, start, units[unit], description) for name, start, unit, description in parameters]
+    return rows
 
 
 def variable_table(dyn: Dynamics) -> tuple[Variable, ...]:
@@ -223,9 +252,29 @@ def variable_table(dyn: Dynamics) -> tuple[Variable, ...]:
     for prm in dyn.parameters:
         add(prm.name, "Real", "parameter", "tunable", "exact", prm.value, prm.unit,
             prm.description, "TUNABLE")
+    for name, start, unit, description in _stop_parameters(coords):
+        add(name, "Real", "parameter", "tunable", "exact", start, unit, description, "TUNABLE")
     add("T", "Real", "output", "continuous", None, None, "J", "kinetic energy (links and rotors)", "OUTPUT")
     add("U", "Real", "output", "continuous", None, None, "J", "potential energy", "OUTPUT")
     add("E", "Real", "output", "continuous", None, None, "J", "total energy T + U", "OUTPUT")
+    for k, c in enumerate(coords, start=1):
+        i = f"[{kq + k}]"
+        if c.stop:
+            add(f"stop_torque{i}", "Real", "output", "continuous", None, None, c.force_unit,
+                f"generalized force of joint {c.name}'s stop (impact: the constraint force while it rests in "
+                "the stop; penalty: the spring-damper force), positive when it pushes towards larger q",
+                "OUTPUT")
+        if c.stop == "impact":
+            add(f"stop_mode{i}", "Real", "output", "discrete", None, None, None,
+                f"joint {c.name} at its stop: 0 free, -1 resting at the lower limit, 1 at the upper", "OUTPUT")
+            for side, what in (("lower", f"q{i} - lower"), ("upper", f"upper - q{i}")):
+                add(f"stop_{side}{i}", "Real", "local", "continuous", None, None, None,
+                    f"event indicator of joint {c.name}'s {side} stop: {what} while free (rad or m), the stop's "
+                    "pushing force while it rests there (N.m or N); zero at contact and at release", "OUTPUT")
+        if c.clip_effort:
+            add(f"u_applied[{kv + k}]", "Real", "output", "continuous", None, None, c.force_unit,
+                f"generalized force applied on joint {c.name}: u[{kv + k}] clipped to its effort limit "
+                f"{c.limits.effort:g}", "OUTPUT")
     position = {v.name: i for i, v in enumerate(rows, start=1)}  # 1-based, as in the XML
     if base is not None:
         for k, (_, unit, _) in enumerate(_BASE_Q, start=1):
