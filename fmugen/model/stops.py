@@ -71,7 +71,8 @@ def with_stops(model: Model, joint_stops: object = None, clip_effort: bool = Fal
         clip = clip_effort and c.limits is not None and bool(c.limits.effort)
         coords.append(dataclasses.replace(c, stop=mode, clip_effort=clip))
     if default is not None and not any(c.stop for c in coords):
-        raise ModelError(source, "joint_stops", "no joint has position limits (lower and upper) to stop at")
+        raise ModelError(source, "joint_stops", "no joint has position limits (lower and upper) to stop at, or each "
+                                                 "says stop = \"none\"")
     if clip_effort and not any(c.clip_effort for c in coords):
         raise ModelError(source, "clip_effort", "no joint has an effort limit to clip at")
     return dataclasses.replace(model, coordinates=tuple(coords))

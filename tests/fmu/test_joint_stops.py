@@ -1,0 +1,212 @@
+"""Joint stops (``joint_stops=True``): a frictionless pendulum against an independent scipy
+integration with events, in co-simulation (the FMU's own event location) and in model exchange
+(FMPy's CVode with the FMU's event indicators), resting against a stop under gravity, and the
+one-line refusals of stops the model cannot have."""
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from fmugen import load_model
+from fmugen.errors import ModelError
+
+DATA = Path(__file__).parent.parent / "data"
+MODEL = DATA / "stop_pendulum.toml"
+LOWER, UPPER, G, L = -0.5, 0.5, 9.81, 1.0
+A = 1.5 * G / L  # qdd = -A sin q: a uniform rod about its end (I = m l^2 / 3, torque m g l/2 sin q)
+TIGHT = {"solver.rtol": 1e-12, "solver.atol": 1e-12}
+
+
+def _rhs(t, y):
+    return [y[1], -A * np.sin(y[0])]
+
+
+def _limit_events():
+    def lower(t, y):
+        return y[0] - LOWER
+
+    def upper(t, y):
+        return UPPER - y[0]
+
+    for f in (lower, upper):
+        f.terminal, f.direction = True, -1
+    return [lower, upper]
+
+
+def reference_impacts(q0: float, qd0: float, e: float, stop: float) -> list[tuple[float, float]]:
+    """(time, velocity just before) of each impact up to ``stop``: solve_ivp (rtol 1e-12) with
+    the limits as events and the velocity reversed by -e at each."""
+    from scipy.integrate import solve_ivp
+
+    t, y, impacts = 0.0, np.array([q0, qd0]), []
+    while t < stop:
+        sol = solve_ivp(_rhs, (t, stop), y, rtol=1e-12, atol=1e-12, events=_limit_events())
+        if sol.status != 1:
+            return impacts
+        t, y = sol.t[-1], sol.y[:, -1].copy()
+        impacts.append((t, y[1]))
+        y[1] *= -e
+    return impacts
+
+
+def impact_behind(t: float, q: float, qd: float) -> tuple[float, float]:
+    """The last impact before ``(t, q, qd)`` as the FMU's own state says it: the trajectory
+    through that state integrated backwards (scipy) to the limit: (its time, the velocity
+    leaving the limit)."""
+    from scipy.integrate import solve_ivp
+
+    events = _limit_events()
+    for f in events:
+        f.direction = 0
+    sol = solve_ivp(_rhs, (t, t - 1.0), [q, qd], rtol=1e-12, atol=1e-12, events=events)
+    assert sol.status == 1, "no limit behind this state"
+    return sol.t[-1], sol.y[1, -1]
+
+
+@pytest.fixture(scope="module", params=[2, 3], ids=["fmi2", "fmi3"])
+def stop_fmu(request, tmp_path_factory) -> Path:
+    from fmugen.pipeline import build_fmu
+
+    path = tmp_path_factory.mktemp(f"stops{request.param}") / "stop_pendulum.fmu"
+    build_fmu(load_model(MODEL, joint_stops=True), path, fmi_version=request.param)
+    return path
+
+
+def _simulate(fmu: Path, interface: str, starts: dict, stop: float, step: float = 0.01, **kw):
+    import fmpy
+
+    return fmpy.simulate_fmu(fmu, fmi_type=interface, stop_time=stop, output_interval=step,
+                             start_values=starts, output=["q[1]", "qd[1]", "stop_mode[1]", "stop_torque[1]"],
+                             **kw)
+
+
+def _impacts_seen(result, impacts) -> list[tuple[float, float]]:
+    """For each reference impact, the impact behind the first sample after it (and before the
+    next): (time, leaving velocity)."""
+    seen = []
+    for i, (t_imp, _) in enumerate(impacts):
+        t_next = impacts[i + 1][0] if i + 1 < len(impacts) else np.inf
+        rows = [r for r in result if t_imp + 1e-4 < r["time"] < t_next - 1e-4]
+        if rows:
+            r = rows[0]
+            seen.append(impact_behind(r["time"], r["q[1]"], r["qd[1]"]))
+    return seen
+
+
+@pytest.mark.slow
+def test_co_simulation_impacts_match_scipy(stop_fmu):
+    """Impact times to 1e-9 s and the velocity after each impact -e times the one before ± 1e-9."""
+    e = 0.8
+    impacts = reference_impacts(0.3, 3.0, e, 3.0)
+    assert len(impacts) >= 5
+    result = _simulate(stop_fmu, "CoSimulation", {"qd[1]": 3.0, "stops.restitution": e, **TIGHT}, 3.0)
+    seen = _impacts_seen(result, impacts)
+    assert len(seen) == len(impacts)
+    for (t_ref, v_before), (t_fmu, v_after) in zip(impacts, seen):
+        assert abs(t_fmu - t_ref) < 1e-9
+        assert abs(v_after + e * v_before) < 1e-9
+    assert LOWER - 1e-9 <= result["q[1]"].min() and result["q[1]"].max() <= UPPER + 1e-9
+
+
+@pytest.mark.slow
+def test_model_exchange_impacts_match_scipy_and_co_simulation(stop_fmu):
+    """Under FMPy's CVode the FMU's event indicators give each impact to 1e-6 s (and the same
+    impacts as co-simulation to 1e-6 s)."""
+    e = 0.8
+    impacts = reference_impacts(0.3, 3.0, e, 3.0)
+    starts = {"qd[1]": 3.0, "stops.restitution": e}
+    me = _seen = _impacts_seen(_simulate(stop_fmu, "ModelExchange", starts, 3.0, relative_tolerance=1e-10),
+                               impacts)
+    cs = _impacts_seen(_simulate(stop_fmu, "CoSimulation", {**starts, **TIGHT}, 3.0), impacts)
+    assert len(me) == len(impacts) == len(cs)
+    for (t_ref, _), (t_me, _), (t_cs, _) in zip(impacts, me, cs):
+        assert abs(t_me - t_ref) < 1e-6
+        assert abs(t_me - t_cs) < 1e-6
+
+
+@pytest.fixture(scope="module")
+def rest_fmu(tmp_path_factory) -> Path:
+    """The rod with its lower stop at 0.1 rad, started at 0.3: gravity pulls it onto the stop."""
+    from fmugen.pipeline import build_fmu
+
+    folder = tmp_path_factory.mktemp("rest")
+    path = folder / "stop_pendulum.fmu"
+    build_fmu(load_model(_toml(folder, "lower = 0.1\nupper = 0.5\n"), joint_stops=True), path)
+    return path
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_inelastic_stop_rests_under_gravity(rest_fmu, interface):
+    """e = 0: the rod falls onto the stop at 0.1 rad and rests there after at most 3 events; the
+    stop's torque equals the gravity torque m g l/2 sin(0.1) to 1e-9."""
+    rest = _simulate(rest_fmu, interface, {"stops.restitution": 0.0, **TIGHT}, 2.0, record_events=True)
+    if interface == "ModelExchange":
+        times = rest["time"]
+        events = len(times) - len(np.unique(times))  # an event repeats its time in FMPy's result
+        assert 1 <= events <= 3
+    else:  # co-simulation's events are inside doStep: the mode changes once, from free to resting
+        assert np.count_nonzero(np.diff(rest["stop_mode[1]"])) == 1
+    last = rest[-1]
+    assert last["stop_mode[1]"] == -1.0 and last["q[1]"] == 0.1 and last["qd[1]"] == 0.0
+    assert abs(last["stop_torque[1]"] - 1.0 * G * L / 2 * np.sin(0.1)) < 1e-9
+
+
+@pytest.mark.slow
+def test_stop_fmus_validate(stop_fmu):
+    from fmpy.validation import validate_fmu
+
+    assert validate_fmu(str(stop_fmu)) == []
+
+
+def test_event_indicators_in_the_descriptions():
+    from fmugen.fmu.description import event_indicators, model_description
+    from fmugen.fmu.variables import variable_table
+    from fmugen.pipeline import as_dynamics
+
+    dyn = as_dynamics(load_model(MODEL, joint_stops=True))
+    table = variable_table(dyn)
+    assert [v.name for v in event_indicators(table)] == ["stop_lower[1]", "stop_upper[1]"]
+    assert 'numberOfEventIndicators="2"' in model_description(dyn, table, "", [], 2)
+    xml3 = model_description(dyn, table, "", [], 3)
+    assert all(f'<EventIndicator valueReference="{v.vr}"/>' in xml3 for v in event_indicators(table))
+    names = {v.name for v in table}
+    assert {"stops.restitution", "stops.v_min", "stop_torque[1]", "stop_mode[1]"} <= names
+    plain = variable_table(as_dynamics(load_model(MODEL)))
+    assert not any(v.name.startswith("stop") for v in plain)
+
+
+def _toml(tmp_path: Path, extra: str) -> Path:
+    text = MODEL.read_text().replace("lower = -0.5\nupper = 0.5\n", extra)
+    path = tmp_path / "m.toml"
+    path.write_text(text)
+    return path
+
+
+@pytest.mark.parametrize("extra, option, message", [
+    ("", True, "joint_stops: no joint has position limits"),
+    ('stop = "impact"\n', None, "shoulder.stop: a stop needs position limits (lower and upper): joint shoulder "
+                               "has none (a continuous joint)"),
+    ("lower = 0.5\nupper = 0.5\n", True, "shoulder.limit: lower (0.5) must be below upper (0.5)"),
+    ("lower = -0.1\nupper = 0.1\n", True, "shoulder.start: start 0.3 is outside the stop's limits"),
+    ('lower = -1\nupper = 1\nstop = "bounce"\n', None, "stop: expected one of impact, penalty, none"),
+    ("lower = -1\n", True, "shoulder.limit: a stop needs both lower and upper"),
+])
+def test_refusals_are_one_line(tmp_path, extra, option, message):
+    with pytest.raises(ModelError) as err:
+        load_model(_toml(tmp_path, extra), joint_stops=option)
+    assert message in str(err.value) and "\n" not in str(err.value)
+
+
+def test_a_joints_own_stop_wins(tmp_path):
+    path = _toml(tmp_path, 'lower = -1\nupper = 1\nstop = "penalty"\n')
+    assert load_model(path).coordinates[0].stop == "penalty"
+    assert load_model(path, joint_stops=True).coordinates[0].stop == "penalty"
+    path = _toml(tmp_path, 'lower = -1\nupper = 1\nstop = "none"\n')
+    assert load_model(path).coordinates[0].stop is None
+    with pytest.raises(ModelError, match="or each says stop"):
+        load_model(path, joint_stops=True)
+    assert load_model(MODEL, joint_stops="penalty").coordinates[0].stop == "penalty"
+    assert load_model(MODEL).coordinates[0].stop is None
