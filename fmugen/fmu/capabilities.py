@@ -109,7 +109,8 @@ CAPABILITIES = (
     Capability(True, _CS, None, Attribute("hasEventMode"),
                "instantiated with eventModeUsed, an instance leaves initialization into Event "
                "Mode, and fmi3EnterStepMode / fmi3EnterEventMode switch between Step and Event "
-               "Mode (fmi3UpdateDiscreteStates reports no events); without, Event Mode is refused"),
+               "Mode (fmi3UpdateDiscreteStates settles the joint stops; their events are located inside "
+               "fmi3DoStep); without, Event Mode is refused"),
 )
 
 

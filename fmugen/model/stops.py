@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import dataclasses
 from pathlib import Path
-from typing import Literal
+from typing import Callable, Literal
 
 from ..errors import ModelError
-from .data import Model
+from .data import Limits, Model
 
 StopMode = Literal["impact", "penalty"]
 #: The stop modes: an impact (a velocity jump by the impulsive law, then resting in the stop) or a
@@ -21,6 +21,28 @@ StopMode = Literal["impact", "penalty"]
 STOP_MODES: tuple[StopMode, ...] = ("impact", "penalty")
 #: What a joint's own ``stop`` key may say: a mode, or ``"none"`` (no stop although it has limits).
 JOINT_STOP_VALUES = (*STOP_MODES, "none")
+
+
+#: A model file's keys of a joint's limits (rad or m; effort N.m or N) and of its own stop mode.
+LIMIT_KEYS = ("lower", "upper", "effort", "stop")
+
+
+def joint_limits(number: Callable[[str], float], fail: Callable[[str, str], ModelError],
+                 table: dict) -> dict[str, object]:
+    """A TOML joint's ``limits`` and ``stop`` (:data:`LIMIT_KEYS`) where given, as
+    :class:`~fmugen.model.Coordinate` keywords; ``number(key)`` reads a value, ``fail(key, reason)``
+    makes the reader's error."""
+    values: dict[str, object] = {}
+    bounds = {k: number(k) for k in ("lower", "upper", "effort") if k in table}
+    if bounds.get("effort", 0.0) < 0:
+        raise fail("effort", f"must be >= 0, got {bounds['effort']:g}")
+    if bounds:
+        values["limits"] = Limits(bounds.get("lower"), bounds.get("upper"), bounds.get("effort"))
+    if "stop" in table:
+        if table["stop"] not in JOINT_STOP_VALUES:
+            raise fail("stop", f"expected one of {', '.join(JOINT_STOP_VALUES)}, got {table['stop']!r}")
+        values["stop"] = table["stop"]
+    return values
 
 
 def joint_stops_option(value: object) -> StopMode | None:

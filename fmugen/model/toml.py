@@ -15,11 +15,11 @@ import sympy as sp
 from . import expressions, inertia
 from ..errors import ModelError
 from .bounds import finite_number, finite_value
-from .data import (Body, Coordinate, Drive, ExternalForce, Frame, Lagrangian, Limits, Link, Model, Parameter,
-                   coordinate_symbols)
+from .data import Body, Coordinate, Drive, ExternalForce, Frame, Lagrangian, Link, Model, Parameter, coordinate_symbols
 from .dimensions import check_dimensions
 from .experiment import START_KEYS, read_experiment
 from .names import c_stem, is_identifier, is_reserved
+from .stops import LIMIT_KEYS, joint_limits
 from .units import parse_unit
 
 if sys.version_info >= (3, 11):
@@ -27,8 +27,6 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-#: A joint's limits (rad or m; effort N.m or N) and its own stop mode (fmugen.model.stops).
-LIMIT_KEYS = ("lower", "upper", "effort", "stop")
 _MODEL_KEYS = {"name", "description", "gravity", "dh_convention", "reference"}
 _PARAMETER_KEYS = {"value", "unit", "description"}
 _LINK_KEYS = {
@@ -93,19 +91,8 @@ class _Reader:
         its ``limits`` and its own ``stop`` (:data:`LIMIT_KEYS`) where given."""
         values: dict[str, object] = {
             k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k])) for k in START_KEYS if k in table}
-        bounds = {k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k]))
-                  for k in ("lower", "upper", "effort") if k in table}
-        if bounds.get("effort", 0.0) < 0:
-            raise self.fail(f"{field}.effort", f"must be >= 0, got {bounds['effort']:g}")
-        if bounds:
-            values["limits"] = Limits(bounds.get("lower"), bounds.get("upper"), bounds.get("effort"))
-        if "stop" in table:
-            from .stops import JOINT_STOP_VALUES
-
-            if table["stop"] not in JOINT_STOP_VALUES:
-                raise self.fail(f"{field}.stop", f"expected one of {', '.join(JOINT_STOP_VALUES)}, "
-                                f"got {table['stop']!r}")
-            values["stop"] = table["stop"]
+        values.update(joint_limits(lambda k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k])),
+                                   lambda k, reason: self.fail(f"{field}.{k}", reason), table))
         return values
 
     def vector(self, field: str, value: object) -> sp.Matrix:
