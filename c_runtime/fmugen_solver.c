@@ -332,6 +332,8 @@ fmugen_status fmugen_do_step(fmugen_instance *inst, const char *func, double t, 
         rc = integrate_with_events(inst, x, t1 - t0, &h_carry, &st, &events);
         if (rc != FMUGEN_INTEG_OK) {
             memcpy(inst->r, modes, sizeof modes); /* the modes of the step's start */
+        } else if (events > 0) {
+            fmugen_log_solver(inst, "%ld stop events in t=%.9g..%.9g", events, t0, t1);
         }
         if (rc == FMUGEN_INTEG_ERR_EVENTS) {
             fmugen_log_error(inst, ERR, "%s: more than %d stop events in one step from t=%.9g: "

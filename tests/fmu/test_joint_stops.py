@@ -210,3 +210,95 @@ def test_a_joints_own_stop_wins(tmp_path):
         load_model(path, joint_stops=True)
     assert load_model(MODEL, joint_stops="penalty").coordinates[0].stop == "penalty"
     assert load_model(MODEL).coordinates[0].stop is None
+
+
+@pytest.fixture(scope="module")
+def penalty_fmu(tmp_path_factory) -> Path:
+    """The rod with penalty stops and its torque clipped to 2 N.m."""
+    from fmugen.pipeline import build_fmu
+
+    folder = tmp_path_factory.mktemp("penalty")
+    path = folder / "stop_pendulum.fmu"
+    model = load_model(_toml(folder, "lower = -0.5\nupper = 0.5\neffort = 2\n"), joint_stops="penalty",
+                       clip_effort=True)
+    build_fmu(model, path)
+    return path
+
+
+@pytest.mark.slow
+def test_penalty_stop_and_clipped_effort_match_scipy(penalty_fmu):
+    """The penalty force d (k + c d') beyond the limit and u clipped to 2 N.m, integrated by
+    scipy (rtol 1e-12) from the formulas of docs/fmu.md: the states agree to 1e-7; no events."""
+    from scipy.integrate import solve_ivp
+
+    k, c, u, inertia = 1e4, 50.0, 10.0, 1.0 * L**2 / 3
+
+    def rhs(t, y):
+        q, qd = y
+        force = 0.0
+        if q > UPPER:
+            force = min(0.0, -(q - UPPER) * (k + c * qd))
+        elif q < LOWER:
+            force = max(0.0, (LOWER - q) * (k - c * qd))
+        return [qd, -A * np.sin(q) + (min(u, 2.0) + force) / inertia]
+
+    times = np.arange(0.0, 2.0 + 1e-9, 0.01)
+    ref = solve_ivp(rhs, (0.0, 2.0), [0.3, 0.0], t_eval=times, rtol=1e-12, atol=1e-12, max_step=1e-3)
+    import fmpy
+
+    result = fmpy.simulate_fmu(penalty_fmu, fmi_type="CoSimulation", stop_time=2.0, output_interval=0.01,
+                               start_values={"stops.stiffness": k, "stops.damping": c, **TIGHT},
+                               input=np.array([(0.0, u)], dtype=[("time", float), ("u[1]", float)]),
+                               output=["q[1]", "qd[1]", "u_applied[1]", "stop_torque[1]"])
+    assert result["q[1]"].max() > UPPER  # it went into the stop
+    assert np.abs(result["q[1]"] - ref.y[0]).max() < 1e-7
+    assert np.abs(result["qd[1]"] - ref.y[1]).max() < 1e-6
+    assert np.all(result["u_applied[1]"] == 2.0)
+    assert result["stop_torque[1]"].min() < 0.0 and result["stop_torque[1]"].max() <= 0.0
+
+
+@pytest.fixture(scope="module")
+def chain_fmu(tmp_path_factory) -> Path:
+    """The bundled double pendulum (no friction) with stops at ±1 and ±1.5 rad."""
+    from fmugen.pipeline import build_fmu
+    from fmugen.resources import bundled_models
+
+    text = Path(bundled_models()["double_pendulum"]).read_text()
+    text = text.replace('friction = { viscous = "b1" }', 'friction = { viscous = "b1" }\nlower = -1.0\nupper = 1.0\nstart = 0.5')
+    text = text.replace('friction = { viscous = "b2" }', 'friction = { viscous = "b2" }\nlower = -1.5\nupper = 1.5')
+    folder = tmp_path_factory.mktemp("chain")
+    (folder / "chain.toml").write_text(text)
+    build_fmu(load_model(folder / "chain.toml", joint_stops=True), folder / "chain.fmu")
+    return folder / "chain.fmu"
+
+
+def _chain_run(fmu: Path, e: float, **starts):
+    import fmpy
+
+    messages: list[str] = []
+    result = fmpy.simulate_fmu(fmu, stop_time=20.0, output_interval=0.01, debug_logging=True,
+                               logger=lambda *args: messages.append(args[-1].decode()),
+                               start_values={"qd[1]": 6.0, "qd[2]": -8.0, "stops.restitution": e, **starts, **TIGHT},
+                               output=["E", "T", "q[1]", "q[2]"])
+    events = sum(int(m.split()[0]) for m in messages if m.endswith(tuple("0123456789")) and "stop events" in m)
+    return result, events
+
+
+@pytest.mark.slow
+def test_elastic_chain_keeps_its_energy_over_100_impacts(chain_fmu):
+    """e = 1, no gravity: over 20 s (more than 100 impacts, counted from the solver log) E stays
+    within 1e-9 of max T; no joint is beyond a limit by more than 1e-9 rad."""
+    result, events = _chain_run(chain_fmu, 1.0, g=0.0)
+    assert events >= 100
+    assert np.ptp(result["E"]) < 1e-9 * result["T"].max()
+    assert np.abs(result["q[1]"]).max() <= 1.0 + 1e-9 and np.abs(result["q[2]"]).max() <= 1.5 + 1e-9
+
+
+@pytest.mark.slow
+def test_energy_never_rises_across_impacts(chain_fmu):
+    """e = 0.5 under gravity: E between samples never rises by more than the integration's
+    1e-9 of max T, and it falls at the impacts."""
+    result, events = _chain_run(chain_fmu, 0.5)
+    assert events >= 3
+    assert np.diff(result["E"]).max() < 1e-9 * result["T"].max()
+    assert result["E"][-1] < result["E"][0] - 0.1
