@@ -216,6 +216,22 @@ int fmugen_event_indicators(const fmugen_instance *inst, const double *x, double
     return FMUGEN_OK;
 }
 
+#if FMUGEN_N_STOPS
+/* A joint released at a limit (its stop's force fell through 0) may find its acceleration into
+ * the stop again at round-off level, computed without its constraint: it rests again only if
+ * pressed in by more than this, relative to the accelerations (else release and rest would
+ * alternate; a joint that does drift in meets the stop as an impact). */
+static double rest_threshold(const double *qdd)
+{
+    double largest = 1.0;
+    int i;
+    for (i = 0; i < NV; i++) {
+        largest = fabs(qdd[i]) > largest ? fabs(qdd[i]) : largest;
+    }
+    return 1e-9 * largest;
+}
+#endif
+
 int fmugen_stops_update(fmugen_instance *inst, double *x, int *changed)
 {
 #if FMUGEN_N_STOPS
@@ -225,26 +241,29 @@ int fmugen_stops_update(fmugen_instance *inst, double *x, int *changed)
     double e = parameter(inst, FMUGEN_SLOT_STOP_RESTITUTION);
     double v_min = parameter(inst, FMUGEN_SLOT_STOP_V_MIN);
 
-    /* each pass settles one joint (a release, an impact, a rest); more passes than two per
-     * stop would mean a cycle */
-    for (iteration = 0; iteration < 2 * FMUGEN_N_STOPS + 2; iteration++) {
+    /* Each pass settles the first joint, by index, that is out of place: a resting one the stop
+     * would pull (it leaves), a free one at a limit moving into it (the impact) or at rest and
+     * pressed into it (it rests). For the resting set this is Murty's least-index principal
+     * pivoting on a symmetric positive definite matrix, which ends; the cap is a guard. */
+    for (iteration = 0; iteration < 16 * FMUGEN_N_STOPS + 8; iteration++) {
         int acted = 0;
         rc = fmugen_stop_dynamics(inst, x, qdd, torque);
         if (rc != FMUGEN_OK) {
             return rc;
         }
         for (j = 0; j < FMUGEN_N_STOPS && !acted; j++) {
-            if (mode_of(inst, j) != 0 && !(pushing(inst, j, torque) > 0.0)) {
-                set_mode(inst, j, 0); /* the stop would pull: the joint leaves it */
-                *changed |= 2;
-                acted = 1;
-            }
-        }
-        for (j = 0; j < FMUGEN_N_STOPS && !acted; j++) {
             const fmugen_stop *s = &FMUGEN_STOPS[j];
             double *q = &x[s->q], *qd = &x[NQ + s->v];
             int side = *q <= s->lower ? -1 : (*q >= s->upper ? 1 : 0), n = 0;
-            if (s->mode != FMUGEN_STOP_IMPACT || mode_of(inst, j) != 0 || side == 0) {
+            if (mode_of(inst, j) != 0) {
+                if (!(pushing(inst, j, torque) > 0.0)) {
+                    set_mode(inst, j, 0); /* the stop would pull: the joint leaves it */
+                    *changed |= 2;
+                    acted = 1;
+                }
+                continue;
+            }
+            if (s->mode != FMUGEN_STOP_IMPACT || side == 0) {
                 continue;
             }
             if (*q != (side < 0 ? s->lower : s->upper)) {
@@ -288,7 +307,7 @@ int fmugen_stops_update(fmugen_instance *inst, double *x, int *changed)
                 }
                 *changed |= 3;
                 acted = 1;
-            } else if (*qd == 0.0 && side * qdd[s->v] > 0.0) {
+            } else if (*qd == 0.0 && side * qdd[s->v] > rest_threshold(qdd)) {
                 set_mode(inst, j, side); /* at rest on the limit, pressed into it */
                 *changed |= 2;
                 acted = 1;

@@ -302,3 +302,31 @@ def test_energy_never_rises_across_impacts(chain_fmu):
     assert events >= 3
     assert np.diff(result["E"]).max() < 1e-9 * result["T"].max()
     assert result["E"][-1] < result["E"][0] - 0.1
+
+
+@pytest.mark.slow
+def test_panda_driven_into_its_limits(tmp_path):
+    """The Panda (fingers locked, no friction) under constant torques for 5 s, e = 0.3: no joint
+    beyond a limit by more than 1e-9 rad, and E - u.q (the energy with the constant torques'
+    potential, conserved between impacts) never rises by more than 1e-9 of max T."""
+    import fmpy
+
+    from fmugen.pipeline import build_fmu
+
+    overlay = tmp_path / "act.toml"
+    overlay.write_text("[joints.panda_joint4]\nstart = -1.5\n[joints.panda_joint6]\nstart = 1.5\n")
+    model = load_model(DATA / "panda.urdf", joint_stops=True, friction=False, actuators=overlay,
+                       lock={"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0})
+    path = build_fmu(model, tmp_path / "panda.fmu", derivatives=False)
+    u = [20.0, -30.0, 15.0, 25.0, 5.0, -4.0, 3.0]
+    messages: list[str] = []
+    result = fmpy.simulate_fmu(path, stop_time=5.0, output_interval=0.01, debug_logging=True,
+                               logger=lambda *args: messages.append(args[-1].decode()),
+                               start_values={**{f"u[{k}]": v for k, v in enumerate(u, start=1)},
+                                             "stops.restitution": 0.3, "solver.rtol": 1e-10, "solver.atol": 1e-12},
+                               output=["E", "T"] + [f"q[{k}]" for k in range(1, 8)])
+    assert sum(int(m.split()[0]) for m in messages if "stop events" in m) >= 7
+    for k, c in enumerate(model.coordinates, start=1):
+        assert c.limits.lower - 1e-9 <= result[f"q[{k}]"].min() and result[f"q[{k}]"].max() <= c.limits.upper + 1e-9
+    energy = result["E"] - sum(v * result[f"q[{k}]"] for k, v in enumerate(u, start=1))
+    assert np.diff(energy).max() < 1e-9 * result["T"].max()
