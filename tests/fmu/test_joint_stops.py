@@ -330,3 +330,48 @@ def test_panda_driven_into_its_limits(tmp_path):
         assert c.limits.lower - 1e-9 <= result[f"q[{k}]"].min() and result[f"q[{k}]"].max() <= c.limits.upper + 1e-9
     energy = result["E"] - sum(v * result[f"q[{k}]"] for k, v in enumerate(u, start=1))
     assert np.diff(energy).max() < 1e-9 * result["T"].max()
+
+
+def _indicators(fmu: Path, starts: dict[str, float]) -> tuple[list[float], dict[str, float]]:
+    """The event indicators and some variables of a model-exchange instance just initialized."""
+    import fmpy
+    from fmpy.fmi2 import FMU2Model
+
+    md = fmpy.read_model_description(fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    folder = fmpy.extract(fmu)
+    model = FMU2Model(guid=md.guid, unzipDirectory=folder, modelIdentifier=md.modelExchange.modelIdentifier,
+                      instanceName="stops")
+    model.instantiate()
+    model.setupExperiment(startTime=0.0)
+    model.enterInitializationMode()
+    model.setReal([vr[k] for k in starts], list(starts.values()))
+    model.exitInitializationMode()
+    model.newDiscreteStates()
+    from ctypes import POINTER, c_double
+
+    buffer = np.zeros(md.numberOfEventIndicators)
+    model.getEventIndicators(buffer.ctypes.data_as(POINTER(c_double)), buffer.size)
+    z = list(buffer)
+    names = ["q[1]", "stop_torque[1]", "stop_mode[1]", "stop_lower[1]"]
+    values = dict(zip(names, model.getReal([vr[n] for n in names])))
+    model.terminate()
+    model.freeInstance()
+    return z, values
+
+
+@pytest.mark.slow
+def test_event_indicators_are_distances_and_the_resting_force(stop_fmu, rest_fmu):
+    """Free: the signed distances to the limits (not signs); resting on the stop: its pushing
+    force, the gravity torque, not 0."""
+    import fmpy
+
+    if fmpy.read_model_description(stop_fmu).fmiVersion != "2.0":
+        pytest.skip("the FMI 2 instance shows it (FMI 3's indicators are the same C)")
+    z, _ = _indicators(stop_fmu, {"q[1]": 0.3})
+    assert z == pytest.approx([0.3 - LOWER, UPPER - 0.3], abs=1e-15)
+    z, values = _indicators(rest_fmu, {"q[1]": 0.1, "stops.restitution": 0.0})
+    gravity = 1.0 * G * L / 2 * np.sin(0.1)
+    assert values["stop_mode[1]"] == -1.0
+    assert z[0] == pytest.approx(gravity, abs=1e-12) and z[1] == pytest.approx(0.5 - 0.1, abs=1e-15)
+    assert values["stop_lower[1]"] == z[0]
