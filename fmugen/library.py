@@ -312,5 +312,6 @@ def compile_library(dyn: Dynamics, directory: str | Path, precision: Precision =
     write_files(files, directory)
     digest = hashlib.sha256("".join(files[k] for k in sorted(files)).encode()).hexdigest()[:12]
     output = directory / f"lib{dyn.name}-{digest}.so"
-    compile_shared([directory / f for f in sources(code)], output, [directory])
+    stops = [f for f in files if f.endswith("_stops.c")]  # <name>_impact of a model with impact stops
+    compile_shared([directory / f for f in [*sources(code), *stops]], output, [directory])
     return Library(output, dyn, code.operations, precision)

@@ -187,11 +187,28 @@ def sources(code: CCode) -> list[str]:
     return [main] + sorted(k for k in code.files if k.endswith(".c") and k != main)
 
 
+def stop_files(dyn: Dynamics, config: CConfig) -> dict[str, str]:
+    """``<name>_stops.h/.c`` (``<name>_impact``, on the generated forward dynamics) for a model
+    with impact stops; none otherwise."""
+    coords = dyn.model.coordinates
+    if not any(c.stop == "impact" for c in coords):
+        return {}
+    kv = dyn.nv - len(coords)
+    stops = [dict(v=kv + k, joint=c.name, lower=f"{c.limits.lower:g}", upper=f"{c.limits.upper:g}")
+             for k, c in enumerate(coords) if c.stop == "impact"]
+    context = dict(name=dyn.name, NAME=dyn.name.upper(), real=f"{dyn.name}_real", nv=dyn.nv, stops=stops)
+    return {f"{dyn.name}_stops.h": render("stops.c.j2", header=True, **context),
+            f"{dyn.name}_stops.c": render("stops.c.j2", header=False, **context)}
+
+
 def c_files(dyn: Dynamics, config: CConfig = CConfig()) -> tuple[CCode, dict[str, str]]:
-    """The generated C and the full set of files of the standalone library."""
+    """The generated C and the full set of files of the standalone library (with a model's
+    impact stops also :func:`stop_files`)."""
     code = generate(dyn, config)
     files = dict(code.files)
     files[SUPPORT_HEADER] = (runtime_dir() / SUPPORT_HEADER).read_text(encoding="utf-8")
+    if not config.functions:  # the whole library (an FMU's runtime has its own stops)
+        files.update(stop_files(dyn, config))
     return code, files
 
 

@@ -375,3 +375,34 @@ def test_event_indicators_are_distances_and_the_resting_force(stop_fmu, rest_fmu
     assert values["stop_mode[1]"] == -1.0
     assert z[0] == pytest.approx(gravity, abs=1e-12) and z[1] == pytest.approx(0.5 - 0.1, abs=1e-15)
     assert values["stop_lower[1]"] == z[0]
+
+
+@pytest.mark.slow
+def test_the_c_librarys_impact_is_the_impulsive_law(tmp_path):
+    """<name>_impact of the C library on the two-link chain: qd + dv with
+    dv = -(1 + e) M^-1 J^T (J M^-1 J^T)^-1 J qd, M from the library's own mass matrix (not the
+    forward dynamics the impact uses), and the kinetic energy falls by (1 - e^2) of J's part."""
+    import ctypes
+
+    from fmugen.pipeline import compile_library
+    from fmugen.resources import bundled_models
+
+    text = Path(bundled_models()["double_pendulum"]).read_text().replace(
+        'friction = { viscous = "b2" }', 'friction = { viscous = "b2" }\nlower = -1.5\nupper = 1.5')
+    (tmp_path / "chain.toml").write_text(text)
+    lib = compile_library(load_model(tmp_path / "chain.toml", joint_stops=True), tmp_path / "c")
+    q, qd, e = np.array([0.4, 1.5]), np.array([0.7, 2.3]), 0.6
+    M = lib.M(q)
+    J = np.array([0.0, 1.0])
+    w = np.linalg.solve(M, J)
+    expected = qd - (1 + e) * w * (J @ qd) / (J @ w)
+    out, work = qd.copy(), np.zeros(4)
+    pointer = ctypes.POINTER(ctypes.c_double)
+    impact = lib._lib.double_pendulum_impact
+    impact.restype = ctypes.c_int
+    rc = impact(*(a.ctypes.data_as(pointer) for a in (lib._params(None), q, out, np.zeros(2))),
+                ctypes.c_int(1), ctypes.c_double(e), work.ctypes.data_as(pointer))
+    assert rc == 0
+    assert out == pytest.approx(expected, abs=1e-12) and out[1] == -e * qd[1]
+    T = lambda v: 0.5 * v @ M @ v  # noqa: E731
+    assert T(out) == pytest.approx(T(qd) - 0.5 * (1 - e**2) * (J @ qd) ** 2 / (J @ w), abs=1e-12)
