@@ -156,9 +156,21 @@ def test_inelastic_stop_rests_under_gravity(rest_fmu, interface):
 
 @pytest.mark.slow
 def test_stop_fmus_validate(stop_fmu):
+    """fmpy validate and (where installed) fmutool -check find no problem."""
+    import subprocess
+
+    import fmpy
     from fmpy.validation import validate_fmu
 
+    from conftest import require_tool
+
     assert validate_fmu(str(stop_fmu)) == []
+    tool = require_tool("fmutool", "pip package fmu-manipulation-toolbox, in the test extra")
+    out = subprocess.run([tool, "-input", str(stop_fmu), "-check"], capture_output=True, text=True)
+    text = out.stdout + out.stderr
+    version = fmpy.read_model_description(stop_fmu).fmiVersion[0]
+    assert out.returncode == 0 and f"seems to be compliant with FMI-{version}.0" in text, text
+    assert "No semantic error" in text and "ERROR" not in text.replace("INFO    ", ""), text
 
 
 def test_event_indicators_in_the_descriptions():
