@@ -195,6 +195,18 @@ static int integrate_with_events(fmugen_instance *inst, double *x, double H, dou
 
     memset(total, 0, sizeof *total);
     total->bad_index = -1;
+    {
+        /* the inputs or parameters may have changed since the last step: settle the stops first
+         * (a resting joint that an input now pulls away leaves at the step's start) */
+        int changed = 0;
+        rc = fmugen_stops_update(inst, x, &changed);
+        if (rc != FMUGEN_OK) {
+            total->rhs_status = rc;
+            return FMUGEN_INTEG_ERR_RHS;
+        }
+        *events += changed != 0;
+        *h_carry = changed ? 0.0 : *h_carry;
+    }
     rc = fmugen_event_indicators(inst, x, z0);
     while (rc == FMUGEN_OK && s < H) {
         double span = H - s < max_step ? H - s : max_step, hc = *h_carry;

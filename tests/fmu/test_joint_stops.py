@@ -155,6 +155,28 @@ def test_inelastic_stop_rests_under_gravity(rest_fmu, interface):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("interface", ["CoSimulation", "ModelExchange"])
+def test_an_input_that_pulls_releases_the_resting_joint(rest_fmu, interface):
+    """Resting on the stop at 0.1 rad, the rod is pulled away by u = 1 N.m from t = 0.5 s (more
+    than the gravity torque there): it leaves the stop at once and moves as scipy says."""
+    import fmpy
+    from scipy.integrate import solve_ivp
+
+    inputs = np.array([(0.0, 0.0), (0.5, 0.0), (0.5, 1.0), (1.0, 1.0)], dtype=[("time", float), ("u[1]", float)])
+    result = fmpy.simulate_fmu(rest_fmu, fmi_type=interface, stop_time=1.0, output_interval=0.01,
+                               start_values={"q[1]": 0.1, "stops.restitution": 0.0, **TIGHT}, input=inputs,
+                               relative_tolerance=1e-10, output=["q[1]", "stop_mode[1]"])
+    before = result[result["time"] < 0.5 - 1e-9]
+    assert np.all(before["q[1]"] == 0.1) and np.all(before["stop_mode[1]"] == -1.0)
+    inertia = 1.0 * L**2 / 3
+    ref = solve_ivp(lambda t, y: [y[1], -A * np.sin(y[0]) + 1.0 / inertia], (0.5, 1.0), [0.1, 0.0],
+                    rtol=1e-12, atol=1e-12, dense_output=True)
+    after = result[result["time"] > 0.5 + 1e-9]
+    assert after["stop_mode[1]"].max() == 0.0
+    assert np.abs(after["q[1]"] - ref.sol(after["time"])[0]).max() < (1e-9 if interface == "CoSimulation" else 1e-6)
+
+
+@pytest.mark.slow
 def test_stop_fmus_validate(stop_fmu):
     """fmpy validate and (where installed) fmutool -check find no problem."""
     import subprocess
@@ -173,6 +195,7 @@ def test_stop_fmus_validate(stop_fmu):
     assert "No semantic error" in text and "ERROR" not in text.replace("INFO    ", ""), text
 
 
+@pytest.mark.slow
 def test_event_indicators_in_the_descriptions():
     from fmugen.fmu.description import event_indicators, model_description
     from fmugen.fmu.variables import variable_table
@@ -418,3 +441,17 @@ def test_the_c_librarys_impact_is_the_impulsive_law(tmp_path):
     assert out == pytest.approx(expected, abs=1e-12) and out[1] == -e * qd[1]
     T = lambda v: 0.5 * v @ M @ v  # noqa: E731
     assert T(out) == pytest.approx(T(qd) - 0.5 * (1 - e**2) * (J @ qd) ** 2 / (J @ w), abs=1e-12)
+
+
+@pytest.mark.slow
+def test_the_actuator_overlay_sets_a_joints_stop(tmp_path):
+    """A URDF joint's own stop (overlay ``stop``) wins over --joint-stops; a bad one is one line."""
+    overlay = tmp_path / "act.toml"
+    overlay.write_text('[joints.panda_joint1]\nstop = "penalty"\n[joints.panda_joint2]\nstop = "none"\n'
+                       "[joints.panda_joint4]\nstart = -1.5\n[joints.panda_joint6]\nstart = 1.5\n")
+    lock = {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0}
+    model = load_model(DATA / "panda.urdf", joint_stops=True, actuators=overlay, lock=lock)
+    assert [c.stop for c in model.coordinates] == ["penalty", None] + ["impact"] * 5
+    overlay.write_text('[joints.panda_joint1]\nstop = "soft"\n')
+    with pytest.raises(ModelError, match=r"joints.panda_joint1.stop: expected one of impact, penalty, none"):
+        load_model(DATA / "panda.urdf", actuators=overlay, lock=lock)
