@@ -455,3 +455,41 @@ def test_the_actuator_overlay_sets_a_joints_stop(tmp_path):
     overlay.write_text('[joints.panda_joint1]\nstop = "soft"\n')
     with pytest.raises(ModelError, match=r"joints.panda_joint1.stop: expected one of impact, penalty, none"):
         load_model(DATA / "panda.urdf", actuators=overlay, lock=lock)
+
+
+@pytest.mark.slow
+def test_a_saved_state_carries_the_stops_modes(rest_fmu):
+    """fmi2GetFMUstate while resting, a release by an input, fmi2SetFMUstate: resting again, and
+    the steps after it repeat bit for bit."""
+    import fmpy
+    from fmpy.fmi2 import FMU2Slave
+
+    md = fmpy.read_model_description(rest_fmu)
+    vr = {v.name: v.valueReference for v in md.modelVariables}
+    slave = FMU2Slave(guid=md.guid, unzipDirectory=fmpy.extract(rest_fmu),
+                      modelIdentifier=md.coSimulation.modelIdentifier, instanceName="state")
+    slave.instantiate()
+    slave.setupExperiment(startTime=0.0)
+    slave.enterInitializationMode()
+    slave.setReal([vr["q[1]"], vr["stops.restitution"]], [0.1, 0.0])
+    slave.exitInitializationMode()
+    slave.doStep(0.0, 0.1)
+    watched = [vr[n] for n in ("q[1]", "qd[1]", "stop_mode[1]")]
+    state, resting = slave.getFMUstate(), slave.getReal(watched)
+    assert resting == [0.1, 0.0, -1.0]
+
+    def pulled() -> list[float]:
+        slave.setReal([vr["u[1]"]], [1.0])
+        for k in range(10):
+            slave.doStep(0.1 + 0.01 * k, 0.01)
+        return slave.getReal(watched)
+
+    first = pulled()
+    assert first[2] == 0.0 and first[0] > 0.1
+    slave.setReal([vr["u[1]"]], [0.0])
+    slave.setFMUstate(state)
+    assert slave.getReal(watched) == resting
+    assert pulled() == first
+    slave.freeFMUstate(state)
+    slave.terminate()
+    slave.freeInstance()
