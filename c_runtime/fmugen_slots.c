@@ -29,6 +29,17 @@ FMUGEN_CHECK(nu_covers_u, FMUGEN_NU >= NV);
 FMUGEN_CHECK(floating_sizes, FMUGEN_NQ == FMUGEN_NV + 1 && FMUGEN_QUATERNION >= 0 &&
                                  FMUGEN_QUATERNION + 4 <= FMUGEN_NQ);
 FMUGEN_CHECK(floating_without_derivatives, !FMUGEN_DERIVATIVES);
+/* its outputs (fmugen_model.c): one block after E, each group inside it */
+FMUGEN_CHECK(base_outputs_after_energy, FMUGEN_SLOT_BASE_POSITION == FMUGEN_SLOT_ENERGY + 1);
+FMUGEN_CHECK(base_outputs_groups,
+             FMUGEN_SLOT_BASE_QUATERNION == FMUGEN_SLOT_BASE_POSITION + 3 &&
+                 FMUGEN_SLOT_BASE_RPY == FMUGEN_SLOT_BASE_QUATERNION + 4 &&
+                 FMUGEN_SLOT_BASE_VELOCITY == FMUGEN_SLOT_BASE_RPY + 3 &&
+                 FMUGEN_SLOT_BASE_ANGULAR_VELOCITY == FMUGEN_SLOT_BASE_VELOCITY + 3 &&
+                 FMUGEN_SLOT_COM == FMUGEN_SLOT_BASE_ANGULAR_VELOCITY + 3 &&
+                 FMUGEN_SLOT_MOMENTUM == FMUGEN_SLOT_COM + 3 &&
+                 FMUGEN_SLOT_ANGULAR_MOMENTUM == FMUGEN_SLOT_MOMENTUM + 3 &&
+                 FMUGEN_N_BASE_OUTPUTS == FMUGEN_SLOT_ANGULAR_MOMENTUM + 3 - FMUGEN_SLOT_BASE_POSITION);
 #endif
 /* the non-Real variables come after the Reals */
 FMUGEN_CHECK(integrator_after_reals, FMUGEN_VR_INTEGRATOR >= FMUGEN_NREAL);
@@ -54,6 +65,9 @@ static const block BLOCKS[] = {
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_KINETIC, 1},
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_POTENTIAL, 1},
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_ENERGY, 1},
+#ifdef FMUGEN_NV
+    {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_BASE_POSITION, FMUGEN_N_BASE_OUTPUTS},
+#endif
 #ifdef FMUGEN_NCONTACTS
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_CONTACT, 4 * FMUGEN_NCONTACTS}, /* computed with T, U, E */
 #endif
