@@ -85,16 +85,23 @@ def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
     return False
 
 
-def runtime_files(fmi_version: int) -> dict[str, str]:
+#: The runtime file of joint stops and effort clips: only an FMU that has them carries it (it compiles to
+#: nothing without them), so that every other FMU lists the same source files as before.
+STOPS_FILE = "fmugen_stops.c"
+
+
+def runtime_files(fmi_version: int, stops: bool = False) -> dict[str, str]:
     """The C runtime of an FMI ``fmi_version`` (2 or 3) FMU, file name -> text: the
-    version-neutral core (``fmugen_*``) and that version's glue and standard headers
-    (``fmi<version>*``), never the other version's; every ``.c`` among them is compiled."""
+    version-neutral core (``fmugen_*``; :data:`STOPS_FILE` only with ``stops``) and that
+    version's glue and standard headers (``fmi<version>*``), never the other version's; every
+    ``.c`` among them is compiled."""
     if fmi_version not in FMI_VERSIONS:
         raise BuildError(f"no C runtime for FMI version {fmi_version!r} (known: 2, 3)")
     return {
         p.name: p.read_text(encoding="utf-8")
         for p in sorted(runtime_dir().iterdir())
         if p.suffix in (".c", ".h") and (not p.name.startswith("fmi") or p.name.startswith(f"fmi{fmi_version}"))
+        and (stops or p.name != STOPS_FILE)
     }
 
 
@@ -119,7 +126,8 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
     table = variable_table(dyn)
     if dyn_files is None:
         _, dyn_files = c_files(dyn, fmu_code(derivatives, dyn.floating_base, bool(dyn.model.contacts)))
-    sources = {**runtime_files(fmi_version), **dyn_files}
+    limits = any(c.stop or c.clip_effort for c in dyn.model.coordinates)
+    sources = {**runtime_files(fmi_version, limits), **dyn_files}
     source_list = sorted(k for k in {**sources, CONFIG_HEADER: ""} if k.endswith(".c"))
     draft = (model_description(dyn, table, "", source_list, fmi_version, derivatives)
              + config_header(dyn, table, "", derivatives))

@@ -27,7 +27,6 @@
       <File name="fmugen_model.c"/>
       <File name="fmugen_slots.c"/>
       <File name="fmugen_solver.c"/>
-      <File name="fmugen_stops.c"/>
       <File name="fmugen_symplectic.c"/>
       <File name="fmugen_uri.c"/>
       <File name="fmugen_values.c"/>
@@ -56,7 +55,6 @@
       <File name="fmugen_model.c"/>
       <File name="fmugen_slots.c"/>
       <File name="fmugen_solver.c"/>
-      <File name="fmugen_stops.c"/>
       <File name="fmugen_symplectic.c"/>
       <File name="fmugen_uri.c"/>
       <File name="fmugen_values.c"/>
