@@ -27,20 +27,20 @@ JOINT_STOP_VALUES = (*STOP_MODES, "none")
 LIMIT_KEYS = ("lower", "upper", "effort", "stop")
 
 
-def joint_limits(number: Callable[[str], float], fail: Callable[[str, str], ModelError],
+def joint_limits(number: Callable[[str], float], fail: Callable[[str, str], ModelError], field: str,
                  table: dict) -> dict[str, object]:
     """A TOML joint's ``limits`` and ``stop`` (:data:`LIMIT_KEYS`) where given, as
-    :class:`~fmugen.model.Coordinate` keywords; ``number(key)`` reads a value, ``fail(key, reason)``
-    makes the reader's error."""
+    :class:`~fmugen.model.Coordinate` keywords; ``number(key)`` reads a value, ``fail(field, reason)``
+    makes the reader's error for the joint's ``field``."""
     values: dict[str, object] = {}
     bounds = {k: number(k) for k in ("lower", "upper", "effort") if k in table}
     if bounds.get("effort", 0.0) < 0:
-        raise fail("effort", f"must be >= 0, got {bounds['effort']:g}")
+        raise fail(f"{field}.effort", f"must be >= 0, got {bounds['effort']:g}")
     if bounds:
         values["limits"] = Limits(bounds.get("lower"), bounds.get("upper"), bounds.get("effort"))
     if "stop" in table:
         if table["stop"] not in JOINT_STOP_VALUES:
-            raise fail("stop", f"expected one of {', '.join(JOINT_STOP_VALUES)}, got {table['stop']!r}")
+            raise fail(f"{field}.stop", f"expected one of {', '.join(JOINT_STOP_VALUES)}, got {table['stop']!r}")
         values["stop"] = table["stop"]
     return values
 

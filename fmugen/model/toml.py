@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import sympy as sp
 
-from . import expressions, inertia
+from . import expressions, inertia, stops
 from ..errors import ModelError
 from .bounds import finite_number, finite_value
 from .base_pose import BASE_KEYS, read_base_table, start_state
@@ -22,7 +22,6 @@ from .dh import dh_frames
 from .dimensions import check_dimensions
 from .experiment import START_KEYS, read_experiment
 from .names import c_stem, is_identifier, is_reserved
-from .stops import LIMIT_KEYS, joint_limits
 from .units import parse_unit
 
 if sys.version_info >= (3, 11):
@@ -36,13 +35,13 @@ _BASE_BODY_KEYS = {"name", "mass", "com", "inertia", "inertia_about", "inertia_c
 _PARAMETER_KEYS = {"value", "unit", "description"}
 _LINK_KEYS = {
     "name", "joint", "a", "alpha", "d", "theta", "mass", "com", "inertia", "inertia_about",
-    "motor", "friction", "description", "inertia_check", *START_KEYS, *LIMIT_KEYS,
+    "motor", "friction", "description", "inertia_check", *START_KEYS, *stops.LIMIT_KEYS,
 }
 _MOTOR_KEYS = {"inertia", "gear_ratio"}
 _FRICTION_KEYS = {"viscous", "motor_viscous"}
 _TENSOR_KEYS = {"xx", "yy", "zz", "xy", "xz", "yz"}
 _LAGRANGIAN_KEYS = {"coordinates", "kinetic", "potential", "forces"}
-_COORDINATE_KEYS = {"name", "type", "description", *START_KEYS, *LIMIT_KEYS}
+_COORDINATE_KEYS = {"name", "type", "description", *START_KEYS, *stops.LIMIT_KEYS}
 #: Parameter names whose C value-reference name would be that of a built-in FMU variable.
 _BUILTIN_C_NAME = re.compile(r"^(?:(?:q|qd|qdd|u)_\d+|solver_.*)$")
 
@@ -92,13 +91,9 @@ class _Reader:
         return " with the default parameter values" if value.free_symbols else ""
 
     def starts(self, field: str, table: dict) -> dict[str, object]:
-        """``start`` and ``start_velocity`` of a coordinate (expressions, at the parameter defaults),
-        its ``limits`` and its own ``stop`` (:data:`LIMIT_KEYS`) where given."""
-        values: dict[str, object] = {
-            k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k])) for k in START_KEYS if k in table}
-        values.update(joint_limits(lambda k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k])),
-                                   lambda k, reason: self.fail(f"{field}.{k}", reason), table))
-        return values
+        """``start``, ``start_velocity`` (at the parameter defaults), ``limits`` and ``stop`` (model/stops.py)."""
+        number = lambda k: self.number(f"{field}.{k}", self.expr(f"{field}.{k}", table[k]))  # noqa: E731
+        return {**{k: number(k) for k in START_KEYS if k in table}, **stops.joint_limits(number, self.fail, field, table)}
 
     def vector(self, field: str, value: object) -> sp.Matrix:
         if not isinstance(value, list) or len(value) != 3:
