@@ -75,7 +75,7 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # a floating base has no derivatives or regressor yet: its C is the functions of the tape; the
+    # a floating base has no derivatives yet: its C is the functions of the tape and the regressors; the
     # derivatives have no contact terms yet (derive/contact.py), so a model with contacts has none
     tangents = not dyn.floating_base
     functions = (c_functions(dyn, config, prepared)
@@ -83,7 +83,7 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
                     if config.derivatives and tangents and not dyn.model.contacts else [])
                  + kinematics_functions(dyn, config, prepared)
                  + contact_functions(dyn, config, prepared)
-                 + (regressor_functions(dyn, config, prepared) if config.regressor and tangents else []))
+                 + (regressor_functions(dyn, config, prepared) if config.regressor else []))
     if config.functions:
         unknown = sorted(set(config.functions) - {f.name for f in functions})
         if unknown:

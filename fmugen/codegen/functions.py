@@ -149,13 +149,16 @@ def argument_slots(dyn: Dynamics) -> dict[sp.Symbol, str]:
     return slots
 
 
-def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | None = None) -> list[Function]:
+def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | None = None,
+              bodies: bool = True) -> list[Function]:
     """The C functions of a derived model, in the order the header declares them.
 
     Each function evaluates only the tape entries its outputs need, then the outputs: first the
     entries that depend on the parameters only (a fixed-parameter derivation has folded them
     into numbers; with ``prepared`` they are read from ``w`` instead), then the others in the
-    order of :func:`~fmugen.codegen.schedule.schedule`.
+    order of :func:`~fmugen.codegen.schedule.schedule`. ``bodies=False``: the signatures and
+    operation counts only, with empty bodies (printing the C is most of the cost for a large
+    model, and a report needs only the counts).
     """
     name, n = dyn.name, dyn.nv
     params = dyn.parameters
@@ -178,8 +181,7 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
     # (function, output C lvalue, expression); symmetric M entries are computed once
     outputs: list[tuple[str, str, sp.Expr]] = []
     outputs += [("mass_matrix", f"M[{r * n + s}]", M[r, s]) for r, s in upper]
-    has_S = "S" in out  # (a floating base has none yet)
-    if wanted("coriolis_matrix") and has_S:
+    if wanted("coriolis_matrix"):
         outputs += [("coriolis_matrix", f"S[{k * n + j}]", out["S"][k, j]) for k in range(n) for j in range(n)]
     if wanted("coriolis"):
         outputs += [("coriolis", f"c[{k}]", out["c"][k]) for k in range(n)]
@@ -222,7 +224,9 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
 
     specs = [
         ("mass_matrix", "inertia matrix M(q), n x n row-major", ("p", "q", "M"), ("M",)),
-        ("coriolis_matrix", "Christoffel factorization S(q, qd), n x n row-major; c = S qd",
+        ("coriolis_matrix", ("Coriolis matrix S(q, qd), NV x NV row-major: c = S qd and dM/dt - 2 S skew along the "
+                             "motion (Pinocchio's computeCoriolisMatrix)") if dyn.floating_base
+         else "Christoffel factorization S(q, qd), n x n row-major; c = S qd",
          ("p", "q", "qd", "S"), ("S",)),
         ("coriolis", "Coriolis and centrifugal terms c(q, qd) = S(q, qd) qd", ("p", "q", "qd", "c"), ("c",)),
         ("gravity", "gravity terms g(q) = dU/dq", ("p", "q", "g"), ("g",)),
@@ -249,7 +253,7 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
     ]
     functions = []
     for fn, doc, args, outs in specs:
-        if (config.functions and fn not in config.functions) or (fn == "coriolis_matrix" and not has_S):
+        if config.functions and fn not in config.functions:
             continue  # not asked for (the FMU's C): not printed at all
         picked = [(lhs, e) for f, lhs, e in outputs if f == fn]
         pr = fd_printer if fn == "forward_dynamics" else printer
@@ -257,9 +261,9 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
         checked = pivot_checks(dyn, pr) if fn == "forward_dynamics" and articulated else ([], [])
         order = tape.closure([e for _, e in picked] + checked[0])
         ops = tape.operations([e for _, e in picked], prepared is not None)
-        body = entry_lines(tape, order, pr, [e for _, e in picked] + checked[0], ops) + checked[1]
+        body = entry_lines(tape, order, pr, [e for _, e in picked] + checked[0], ops) + checked[1] if bodies else []
         for lhs, e in picked:
-            if lhs is None:
+            if lhs is None or not bodies:
                 continue
             body.append(f"{lhs} = {pr.doprint(e)};")
             if lhs in mirror:
@@ -267,7 +271,7 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
         if fn == "forward_dynamics" and not articulated:
             lines, solve_ops = solve_lines(n, lambda i, j: pr.doprint(M[j, i]), lambda i: pr.doprint(rhs[i]),
                                            lambda i: f"qdd[{i}]", config)
-            body += lines
+            body += lines if bodies else []
             ops = {**add_ops(ops, solve_ops), "parameter_ops": ops["parameter_ops"]}
         args = parameter_argument(args, prepared)
         pointers = tuple(a for a in args if a not in ("p", ARG) or params)
