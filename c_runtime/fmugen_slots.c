@@ -29,6 +29,17 @@ FMUGEN_CHECK(nu_covers_u, FMUGEN_NU >= NV);
 FMUGEN_CHECK(floating_sizes, FMUGEN_NQ == FMUGEN_NV + 1 && FMUGEN_QUATERNION >= 0 &&
                                  FMUGEN_QUATERNION + 4 <= FMUGEN_NQ);
 FMUGEN_CHECK(floating_without_derivatives, !FMUGEN_DERIVATIVES);
+/* its outputs (fmugen_model.c): one block after E, each group inside it */
+FMUGEN_CHECK(base_outputs_after_energy, FMUGEN_SLOT_BASE_POSITION == FMUGEN_SLOT_ENERGY + 1);
+FMUGEN_CHECK(base_outputs_groups,
+             FMUGEN_SLOT_BASE_QUATERNION == FMUGEN_SLOT_BASE_POSITION + 3 &&
+                 FMUGEN_SLOT_BASE_RPY == FMUGEN_SLOT_BASE_QUATERNION + 4 &&
+                 FMUGEN_SLOT_BASE_VELOCITY == FMUGEN_SLOT_BASE_RPY + 3 &&
+                 FMUGEN_SLOT_BASE_ANGULAR_VELOCITY == FMUGEN_SLOT_BASE_VELOCITY + 3 &&
+                 FMUGEN_SLOT_COM == FMUGEN_SLOT_BASE_ANGULAR_VELOCITY + 3 &&
+                 FMUGEN_SLOT_MOMENTUM == FMUGEN_SLOT_COM + 3 &&
+                 FMUGEN_SLOT_ANGULAR_MOMENTUM == FMUGEN_SLOT_MOMENTUM + 3 &&
+                 FMUGEN_N_BASE_OUTPUTS == FMUGEN_SLOT_ANGULAR_MOMENTUM + 3 - FMUGEN_SLOT_BASE_POSITION);
 #endif
 /* the non-Real variables come after the Reals */
 FMUGEN_CHECK(integrator_after_reals, FMUGEN_VR_INTEGRATOR >= FMUGEN_NREAL);
@@ -54,7 +65,14 @@ static const block BLOCKS[] = {
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_KINETIC, 1},
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_POTENTIAL, 1},
     {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_ENERGY, 1},
+#ifdef FMUGEN_NV
+    {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_BASE_POSITION, FMUGEN_N_BASE_OUTPUTS},
+#endif
+#ifdef FMUGEN_NCONTACTS
+    {FMUGEN_KIND_ENERGY, FMUGEN_SLOT_CONTACT, 4 * FMUGEN_NCONTACTS}, /* computed with T, U, E */
+#endif
     {FMUGEN_KIND_DERIVATIVE, FMUGEN_SLOT_DER, NX},
+    {FMUGEN_KIND_LIMIT, FMUGEN_SLOT_LIMITS, FMUGEN_N_LIMIT_OUTPUTS},
     {FMUGEN_KIND_SOLVER, FMUGEN_SLOT_RTOL, 1},
     {FMUGEN_KIND_SOLVER, FMUGEN_SLOT_ATOL, 1},
     {FMUGEN_KIND_SOLVER, FMUGEN_SLOT_MAX_STEP, 1},
@@ -104,7 +122,8 @@ int fmugen_is_real(fmugen_slot s)
 
 int fmugen_is_calculated(fmugen_slot s)
 {
-    return s.kind == FMUGEN_KIND_ENERGY || s.kind == FMUGEN_KIND_DERIVATIVE;
+    return s.kind == FMUGEN_KIND_ENERGY || s.kind == FMUGEN_KIND_DERIVATIVE ||
+           s.kind == FMUGEN_KIND_LIMIT;
 }
 
 const char *fmugen_vr_name(const fmugen_instance *inst, unsigned int vr)
@@ -130,6 +149,7 @@ static int role_of(fmugen_kind kind)
     case FMUGEN_KIND_PARAMETER:
         return FMUGEN_ROLE_TUNABLE;
     case FMUGEN_KIND_ENERGY:
+    case FMUGEN_KIND_LIMIT:
         return FMUGEN_ROLE_OUTPUT;
     case FMUGEN_KIND_DERIVATIVE:
         return FMUGEN_ROLE_DERIVATIVE;

@@ -55,7 +55,13 @@ def _model_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("model", type=Path, help="model file (.toml or .urdf) or a bundled model's name")
     options = [parser.add_argument(
         "--parameters", type=Path, metavar="TOML",
-        help="new parameter values: a [parameters] table of name = number (fmugen identify -o)")]
+        help="new parameter values: a [parameters] table of name = number (fmugen identify -o)"),
+        parser.add_argument(
+            "--joint-stops", nargs="?", const="impact", choices=("impact", "penalty"), metavar="MODE",
+            help="the joints' position limits act as stops: impact (default; velocity jumps, events) or penalty "
+                 "(a spring-damper beyond the limit); a joint's own stop key overrides it"),
+        parser.add_argument("--clip-effort", action="store_true",
+                            help="limit each generalized force to its joint's effort limit (output u_applied[k])")]
     urdf = parser.add_argument_group("URDF options")
     options += [
         urdf.add_argument("--actuators", type=Path, metavar="TOML",
@@ -72,6 +78,12 @@ def _model_arguments(parser: argparse.ArgumentParser) -> None:
         urdf.add_argument("--floating-base", action="store_true",
                           help="the root link moves freely (Pinocchio's free-flyer: q = position, quaternion "
                                "x y z w, joints; v = base-frame linear and angular velocity, joints)"),
+        urdf.add_argument("--contacts", metavar="SOURCE",
+                          help="ground contact points: 'collision-spheres' puts one at every <collision> sphere's "
+                               "centre, with its radius"),
+        urdf.add_argument("--contact", action="append", metavar="LINK:X,Y,Z[:RADIUS]",
+                          help="a ground contact point on LINK at (X, Y, Z) m in its frame, a sphere of RADIUS m "
+                               "(default 0; repeatable)"),
         urdf.add_argument("--strict-inertia", action="store_true",
                           help="refuse link inertias that are not positive semi-definite or violate the "
                                "triangle inequality (default: keep them, with a warning)"),
@@ -102,7 +114,7 @@ def _parser() -> _Parser:
     from ._version import __version__
     from .codegen.config import FORWARD_DYNAMICS, PRECISIONS
     from .fmu.build import PLATFORMS
-    from .fmu.description import FMI_VERSIONS
+    from .fmu.capabilities import FMI_VERSIONS
 
     parser = _Parser(prog="fmugen", description="Robot dynamics as C code and FMI 2.0 and 3.0 FMUs.")
     parser.add_argument("--version", action="version", version=f"fmugen {__version__}")
@@ -158,7 +170,8 @@ def _parser() -> _Parser:
     sim.add_argument("--output-file", type=Path, metavar="FILE", help="write the recorded variables (.csv or .parquet)")
     sim.add_argument("--plot", dest="plot_file", type=Path, metavar="PNG", help="plot q, qd and the energy into a PNG")
     sim.add_argument("--animate", dest="animate_file", type=Path, metavar="FILE",
-                     help="animate the robot: .html (three views, play, pause, a time slider; offline) or .gif")
+                     help="animate the robot: .html (three views, play, pause, a time slider; offline), .gif "
+                          "or .mp4 (needs ffmpeg)")
     sim.add_argument("--no-energy", dest="energy", action="store_false",
                      help="skip the energy balance (it costs several times the run of a small model)")
     sim.add_argument("--parameter-set", metavar="NAME",

@@ -19,6 +19,10 @@ with linear inequality constraints, solved through non-negative least squares), 
 stationarity test, so that the result is the solution of the problem, not of the data's round-off.
 CSV layout of ``fmugen identify``: a header row, then one row per sample with the columns
 ``q[1]..q[n], qd[1]..qd[n], qdd[1]..qdd[n], tau[1]..tau[n]`` (any other columns, e.g. time, are ignored).
+A floating base has Pinocchio's free-flyer coordinates (:mod:`fmugen.derive.free_flyer`):
+``q[1]..q[NQ]`` (the base's position and quaternion x y z w, then the joints) and NV entries of
+the others, the first six of ``tau`` the wrench on the base in its frame (force, then moment),
+zero where nothing pushes it (a robot in flight).
 """
 from __future__ import annotations
 
@@ -32,6 +36,7 @@ import numpy as np
 from .derive import Dynamics, derive
 from .derive.base import base_of, stacked
 from .derive.regressor import regressor
+from .errors import ModelError
 from .model import Model
 
 #: Above this condition number of the stacked base regressor the fit is not to be trusted.
@@ -318,7 +323,7 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
         A kinematic-tree model or its derivation (tunable parameters: the kinematics' values are
         the model's defaults).
     q, qd, qdd, tau
-        Samples, m x n each.
+        Samples, m x n each (a floating base: q m x NQ, the others m x NV).
     weights
         Per joint (n) or per sample and joint (m x n) weights of the least squares (e.g. one
         over the torque noise's standard deviation), or ``None``.
@@ -329,6 +334,9 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
     reg, base = regressor(dyn), base_of(dyn)
     values = {p.symbol: float(p.value) for p in dyn.model.parameters} if not dyn.fixed_parameters else {}
     q, qd, qdd, tau = (np.atleast_2d(np.asarray(x, dtype=float)) for x in (q, qd, qdd, tau))
+    for label, x, size in (("q", q, dyn.nq), ("qd", qd, dyn.nv), ("qdd", qdd, dyn.nv), ("tau", tau, dyn.nv)):
+        if x.shape != (len(q), size):
+            raise ValueError(f"{label} must be {len(q)} x {size} (samples x entries), got shape {x.shape}")
     W = stacked(reg, (dyn.q, dyn.qd, dyn.program.qdd), values, (q, qd, qdd))[:, list(base.independent)]
     y = tau.reshape(-1)
     w = np.ones_like(tau) if weights is None else np.broadcast_to(np.asarray(weights, dtype=float), tau.shape)
@@ -353,8 +361,9 @@ def identify(model: Model | Dynamics, q, qd, qdd, tau, *, weights=None,
                           (y - W @ pb).reshape(tau.shape), condition, _model_values(dyn, std, torques))
 
 
-def read_csv(path: str | Path, n: int) -> tuple[np.ndarray, ...]:
-    """``q, qd, qdd, tau`` from a CSV of the layout in the module docstring."""
+def read_csv(path: str | Path, n: int, nq: int | None = None) -> tuple[np.ndarray, ...]:
+    """``q, qd, qdd, tau`` from a CSV of the layout in the module docstring (``n`` columns each,
+    ``q`` ``nq`` if given: a floating base's NQ)."""
     import csv
 
     with open(path, newline="", encoding="utf-8") as f:
@@ -363,7 +372,13 @@ def read_csv(path: str | Path, n: int) -> tuple[np.ndarray, ...]:
     data = np.array([[float(x) for x in r] for r in rows[1:] if r], dtype=float)
     out = []
     for key in ("q", "qd", "qdd", "tau"):
-        cols = [header.index(f"{key}[{k}]") for k in range(1, n + 1)]
+        size = nq if key == "q" and nq else n
+        missing = [f"{key}[{k}]" for k in range(1, size + 1) if f"{key}[{k}]" not in header]
+        if missing:
+            raise ModelError(path, "header", f"no column {missing[0]} (the model needs {key}[1]..{key}[{size}]"
+                             + (": a floating base's q has its position and quaternion first" if nq and nq != n
+                                and key == "q" else "") + ")")
+        cols = [header.index(f"{key}[{k}]") for k in range(1, size + 1)]
         out.append(data[:, cols])
     return tuple(out)
 

@@ -279,8 +279,50 @@ class Library:
 
         return difference(self._vec("q0", q0, self.nq), self._vec("q1", q1, self.nq), self.floating_base)
 
+    def _floating(self, what: str) -> None:
+        if not self.floating_base:
+            raise FmugenError(f"{self.name}: {what} is generated for a floating base only (--floating-base)")
+
+    def configuration_rate(self, q, v, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """The derivative of q along the velocity v (NQ entries): the base's position moves by
+        ``R(quat) v_b``, its quaternion (x y z w) by ``1/2 quat (x) (omega_b, 0)``, the joints by
+        their velocities; a floating base only."""
+        self._floating("configuration_rate")
+        args = [self._params(params), self._vec("q", q, self.nq), self._vec("v", v)]
+        return self._call("configuration_rate", args, [(self.nq,)])[0]
+
+    def center_of_mass(self, q, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """The whole robot's centre of mass in the world frame (m), as ``pinocchio.centerOfMass``;
+        a floating base only."""
+        self._floating("center_of_mass")
+        return self._call("center_of_mass", [self._params(params), self._vec("q", q, self.nq)], [(3,)])[0]
+
+    def centroidal_momentum(self, q, v, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """The centroidal momentum (6): linear momentum (kg.m/s), then the angular momentum about the
+        centre of mass (kg.m2/s), world axes, as ``pinocchio.computeCentroidalMomentum(...).vector``;
+        a floating base only."""
+        self._floating("centroidal_momentum")
+        args = [self._params(params), self._vec("q", q, self.nq), self._vec("v", v)]
+        return self._call("centroidal_momentum", args, [(6,)])[0]
+
+    @property
+    def contact_names(self) -> tuple[str, ...]:
+        """Names of the contact points, in the rows' order of :meth:`contact_forces`."""
+        return tuple(c.name for c in self._dynamics.model.contacts)
+
+    def contact_forces(self, q, v, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """The ground's force on each contact point, (npoints, 3), N, world frame (a fixed base:
+        its root frame); forward dynamics adds them as ``J^T f``."""
+        args = [self._params(params), self._vec("q", q, self.nq), self._vec("v", v)]
+        return self._call("contact_forces", args, [(len(self.contact_names), 3)])[0]
+
+    def contact_penetration(self, q, params: Mapping[str, float] | None = None) -> np.ndarray:
+        """How deep each contact point's sphere is in the ground, m (negative above it)."""
+        args = [self._params(params), self._vec("q", q, self.nq)]
+        return self._call("contact_penetration", args, [(len(self.contact_names),)])[0]
+
     def energy(self, q, qd, params: Mapping[str, float] | None = None) -> tuple[float, float]:
-        """Kinetic and potential energy (T, U)."""
+        """Kinetic and potential energy (T, U; U includes the contacts' elastic energy)."""
         args = [self._params(params), self._vec("q", q, self.nq), self._vec("qd", qd)]
         T, U = self._call("energy", args, [(), ()])
         return float(T), float(U)
@@ -312,5 +354,6 @@ def compile_library(dyn: Dynamics, directory: str | Path, precision: Precision =
     write_files(files, directory)
     digest = hashlib.sha256("".join(files[k] for k in sorted(files)).encode()).hexdigest()[:12]
     output = directory / f"lib{dyn.name}-{digest}.so"
-    compile_shared([directory / f for f in sources(code)], output, [directory])
+    stops = [f for f in files if f.endswith("_stops.c")]  # <name>_impact of a model with impact stops
+    compile_shared([directory / f for f in [*sources(code), *stops]], output, [directory])
     return Library(output, dyn, code.operations, precision)

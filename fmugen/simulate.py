@@ -11,7 +11,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .run.case import Settings, check_names, check_start_values, read_inputs, run, settings
+from .run.case import Settings, base_pose_values, check_names, check_start_values, read_inputs, run, settings
 from .run.energy import EnergyBalance, EnergyResult, Layout, Probe
 from .run.fmi import Interface, Unpacked, unpack
 from .run.output import FORMATS, Progress, Thinned, check_target, plot, writer
@@ -104,7 +104,7 @@ def _record(fmu: Unpacked, outputs: Sequence[str], layout: Layout | None, plotti
     if plotting:
         wanted |= {n for n in fmu.variables if n.startswith(("q[", "qd[")) or n in ("T", "U", "E")}
     if animating:
-        wanted |= {n for n in fmu.variables if n.startswith("q[")}
+        wanted |= {n for n in fmu.variables if n.startswith(("q[", "contact."))}  # (contact forces: arrows)
     return [n for n in fmu.variables if n in wanted]
 
 
@@ -124,7 +124,9 @@ def simulate(path: str | Path, stop_time: float | None = None, step: float | Non
         The experiment in seconds; ``step`` is the communication step (co-simulation) or the
         sampling interval (model exchange). Defaults: the FMU's DefaultExperiment.
     start_values
-        Variable names (``q[1]``, parameters, ``solver.rtol``) mapped to start values.
+        Variable names (``q[1]``, parameters, ``solver.rtol``) mapped to start values; a
+        floating base's FMU also takes ``base.position[k]`` and ``base.rpy[k]`` (roll, pitch,
+        yaw in rad), converted to q (:func:`fmugen.run.case.base_pose_values`).
     output_interval
         Interval of the rows written to ``output_file``, a multiple of ``step`` (default ``step``).
     input_file
@@ -142,8 +144,10 @@ def simulate(path: str | Path, stop_time: float | None = None, step: float | Non
         A progress line on stderr for runs longer than two seconds (if it is a terminal).
     animate_file
         An animation of the robot: ``.html`` (self-contained: three views, play, pause, a time
-        slider) or ``.gif`` (the front view), drawn from the FMU's
-        ``documentation/kinematics.json`` (:mod:`fmugen.run.animation`).
+        slider), ``.gif`` or ``.mp4`` (the front view; an MP4 needs ffmpeg, refused up front
+        without it), drawn from the FMU's ``documentation/kinematics.json``
+        (:mod:`fmugen.run.animation`); a floating base moves with its q and stands over the
+        ground z = 0, and ``contact.<point>.force[1..3]`` outputs are drawn as arrows.
 
     Raises
     ------
@@ -155,15 +159,16 @@ def simulate(path: str | Path, stop_time: float | None = None, step: float | Non
     plot_file = check_target(plot_file, "plot_file", (".png",)) if plot_file is not None else None
     kinematics = None
     if animate_file is not None:
-        from .run.animation import ANIMATION_SUFFIXES, read_kinematics
+        from .run.animation import ANIMATION_SUFFIXES, check_writer, read_kinematics
 
         animate_file = check_target(animate_file, "animate_file", ANIMATION_SUFFIXES)
+        check_writer(animate_file)
         kinematics = read_kinematics(path)
     fmu = unpack(path)
     sink = instance = probe = None
     try:
         s = settings(fmu, start_time, stop_time, step, output_interval, interface)
-        values = dict(start_values or {})
+        values = base_pose_values(fmu, start_values or {})
         check_start_values(fmu, values)
         outputs = list(outputs) if outputs is not None else fmu.names("output")
         check_names(fmu, outputs, "outputs")

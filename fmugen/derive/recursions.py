@@ -75,10 +75,13 @@ class _Tree:
     """The joints of a model on one tape, and the recursions over them (per joint, not per coordinate)."""
 
     def __init__(self, model: Model, q, qd, qdd, values: dict | None, force_symbols: list,
-                 regrouped: bool = False, varying: tuple = ()) -> None:
+                 regrouped: bool = False, varying: tuple = (), tape: Tape | None = None,
+                 bodies: list[Inertia] | None = None) -> None:
         self.model, self.values, self.q = model, values, q
         self.joints = joint_tree(model, values)
-        self.t = t = Tape([*q, *qd, *qdd, *force_symbols, *force_input_symbols(len(q)), *varying])
+        # (a given tape and bodies: the regressor's, the bodies' parameters as symbols)
+        self.t = t = tape if tape is not None else Tape([*q, *qd, *qdd, *force_symbols,
+                                                          *force_input_symbols(len(q)), *varying])
         #: the velocity of the base (the joints' parent -1) in its frame: zero unless it floats
         self.base_velocity: Spatial = _zero()
         self.gravity = [self.sub(v) for v in model.gravity]
@@ -88,7 +91,7 @@ class _Tree:
         # the regrouped bodies (same dynamics, fewer parameters) or the links' own (the regressor's)
         # (the links' bodies recorded first, from their parts where that is shorter, and each
         # parent's sum recorded as it grows: short, shared parameter-only entries)
-        own = [record_body(t, j.body) for j in self.joints]
+        own = list(bodies) if bodies is not None else [record_body(t, j.body) for j in self.joints]
         grouped = regroup(self.joints, self.gravity, [_body(b) for b in own], t) if regrouped else None
         self.bodies = [record_body(t, b) for b in grouped.bodies] if grouped else own
         self.dropped = list(grouped.dropped) if grouped else list(ZERO3)  # first moment dropped at the base
@@ -112,8 +115,13 @@ class _Tree:
             p, m = self.joints[i].parent, self.maps[i]
             if p >= 0:
                 carried[p] = carried[p] + m.inertia_up(self.Ic[i])
-                rate = (self.Ic_rate[i] + _scale_inertia(m.inertia_rate(self.Ic[i]), self.xd[i])).recorded(t)
-                carried_rate[p] = carried_rate[p] + m.inertia_up(rate)
+                carried_rate[p] = carried_rate[p] + self.rate_up(i)
+
+    def rate_up(self, i: int) -> Inertia:
+        """The rate of ``Ic_i`` along the motion, carried into the parent's frame (its own
+        joint's motion included): what joint ``i`` adds to its parent's ``Ic_rate``."""
+        m = self.maps[i]
+        return m.inertia_up((self.Ic_rate[i] + _scale_inertia(m.inertia_rate(self.Ic[i]), self.xd[i])).recorded(self.t))
 
     def velocities(self) -> None:
         """Velocities ``v``, axis rates ``Sdot = v x s``, momenta ``h`` and composite momenta ``hc``."""
@@ -147,9 +155,11 @@ class _Tree:
                 F, k = self.maps[k].force_up(F), parent
         return Mx
 
-    def coriolis_matrix(self) -> dict:
+    def coriolis_matrix(self, at_base: list | None = None) -> dict:
         """``S`` per joint pair along each path to the root (see the module docstring; the
-        ``F`` carried up are :meth:`mass_matrix`'s, found again on the tape)."""
+        ``F`` carried up are :meth:`mass_matrix`'s, found again on the tape). ``at_base``, if
+        given, receives per joint ``(i, F, P, Q)`` carried into the base's frame (a floating
+        base's rows and columns of S, :mod:`fmugen.derive.free_flyer`)."""
         t, Sx = self.t, {}
         for i in self.down:
             s = self.maps[i].axis
@@ -168,6 +178,8 @@ class _Tree:
                     Sx[k, i] = t(sdot(sk, Q) / 2)
                 parent = self.joints[k].parent
                 if parent < 0:
+                    if at_base is not None:
+                        at_base.append((i, *(self.maps[k].force_up(x) for x in (F, P, Q))))
                     break
                 F, P, Q = (self.maps[k].force_up(x) for x in (F, P, Q))
                 k = parent

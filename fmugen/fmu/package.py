@@ -29,19 +29,22 @@ _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 FMU_FUNCTIONS = ("forward_dynamics", "energy")
 FMU_DERIVATIVE_FUNCTIONS = ("mass_matrix", "forward_dynamics_derivatives", "energy_derivatives",
                             "lagrangian_derivatives")
-#: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics).
-FMU_FLOATING_FUNCTIONS = ("configuration_rate",)
+#: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics),
+#: and the centre of mass and the momentum of its outputs.
+FMU_FLOATING_FUNCTIONS = ("configuration_rate", "center_of_mass", "centroidal_momentum")
+#: What an FMU with contact points calls besides: the outputs contact.<point>.force and .penetration.
+FMU_CONTACT_FUNCTIONS = ("contact_forces", "contact_penetration")
 
 
-def fmu_code(derivatives: bool = True, floating_base: bool = False) -> CConfig:
+def fmu_code(derivatives: bool = True, floating_base: bool = False, contacts: bool = False) -> CConfig:
     """The generated C an FMU carries: the forward dynamics and the energy and, with
     ``derivatives``, their derivatives (directional derivatives, the symplectic integrator's
     Newton step with M and the second derivatives), with a ``floating_base`` the configuration's
-    rate; nothing the runtime does not call (M, S, g, ID, kinematics and the regressors are the C
+    rate, with ``contacts`` the contact forces and depths; nothing the runtime does not call (M, S, g, ID, kinematics and the regressors are the C
     library's, ``fmugen c``)."""
     return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives,
                    functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ())
-                   + (FMU_FLOATING_FUNCTIONS if floating_base else ()))
+                   + (FMU_FLOATING_FUNCTIONS if floating_base else ()) + (FMU_CONTACT_FUNCTIONS if contacts else ()))
 
 
 #: The generated C of an FMU with exact derivatives.
@@ -53,26 +56,38 @@ def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
     whatever the size (their code grows as n^2: the symplectic integrator's second derivatives
     from the velocity recursion, derive/recursions.py; the solves of forward dynamics' by loops
     above ``CConfig.unrolled_max`` coordinates, codegen/solve.py; build times: bench/RESULTS.md,
-    "Derivatives at scale"). A floating base has none yet: its FMU is built without them, and
-    ``derivatives=True`` is a :class:`BuildError`."""
+    "Derivatives at scale"). A floating base or contact points have none yet: their FMU is built
+    without them, and ``derivatives=True`` is a :class:`BuildError`."""
     if dyn.floating_base:  # (no derivatives in the tangent space yet: derive/free_flyer.py)
         if derivatives:
             raise BuildError(f"{dyn.name}: exact derivatives of a floating base are not available yet; "
                              "build without --derivatives")
         return False
+    if dyn.model.contacts:  # (the derivative functions have no contact terms yet: derive/contact.py)
+        if derivatives:
+            raise BuildError(f"{dyn.name}: exact derivatives with contact points are not available yet; "
+                             "build without --derivatives")
+        return False
     return True if derivatives is None else bool(derivatives)
 
 
-def runtime_files(fmi_version: int) -> dict[str, str]:
+#: The runtime file of joint stops and effort clips: only an FMU that has them carries it (it compiles to
+#: nothing without them), so that every other FMU lists the same source files as before.
+STOPS_FILE = "fmugen_stops.c"
+
+
+def runtime_files(fmi_version: int, stops: bool = False) -> dict[str, str]:
     """The C runtime of an FMI ``fmi_version`` (2 or 3) FMU, file name -> text: the
-    version-neutral core (``fmugen_*``) and that version's glue and standard headers
-    (``fmi<version>*``), never the other version's; every ``.c`` among them is compiled."""
+    version-neutral core (``fmugen_*``; :data:`STOPS_FILE` only with ``stops``) and that
+    version's glue and standard headers (``fmi<version>*``), never the other version's; every
+    ``.c`` among them is compiled."""
     if fmi_version not in FMI_VERSIONS:
         raise BuildError(f"no C runtime for FMI version {fmi_version!r} (known: 2, 3)")
     return {
         p.name: p.read_text(encoding="utf-8")
         for p in sorted(runtime_dir().iterdir())
         if p.suffix in (".c", ".h") and (not p.name.startswith("fmi") or p.name.startswith(f"fmi{fmi_version}"))
+        and (stops or p.name != STOPS_FILE)
     }
 
 
@@ -84,7 +99,7 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
     The instantiation token is a UUID made from a SHA-256 of all generated text, so the same
     model always gives the same token and any change of the model gives another. ``dyn_files``
     is the model's generated C if it has been made already (``c_files(dyn,
-    fmu_code(derivatives, dyn.floating_base))[1]``), so that a caller who times or inspects it does
+    fmu_code(derivatives, dyn.floating_base, bool(dyn.model.contacts)))[1]``), so that a caller who times or inspects it does
     not generate it twice. ``derivatives``: whether the FMU has exact derivatives (see :func:`build_fmu`).
     """
     if fmi_version not in FMI_VERSIONS:
@@ -96,8 +111,9 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
     compilers = [compiler_for(t) for t in targets]  # fail before any work if one is missing
     table = variable_table(dyn)
     if dyn_files is None:
-        _, dyn_files = c_files(dyn, fmu_code(derivatives, dyn.floating_base))
-    sources = {**runtime_files(fmi_version), **dyn_files}
+        _, dyn_files = c_files(dyn, fmu_code(derivatives, dyn.floating_base, bool(dyn.model.contacts)))
+    limits = any(c.stop or c.clip_effort for c in dyn.model.coordinates)
+    sources = {**runtime_files(fmi_version, limits), **dyn_files}
     source_list = sorted(k for k in {**sources, CONFIG_HEADER: ""} if k.endswith(".c"))
     draft = (model_description(dyn, table, "", source_list, fmi_version, derivatives)
              + config_header(dyn, table, "", derivatives))

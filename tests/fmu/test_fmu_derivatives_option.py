@@ -120,7 +120,7 @@ def test_simulation_equals_the_build_with_derivatives(plain, fmu, fmi_version, i
 
 def test_default_is_on_whatever_the_size():
     def model(n: int):
-        return types.SimpleNamespace(dof=n, name=f"chain{n}", floating_base=False)
+        return types.SimpleNamespace(dof=n, name=f"chain{n}", floating_base=False, model=types.SimpleNamespace(contacts=()))
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no note: nothing is left out
