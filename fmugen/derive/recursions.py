@@ -393,19 +393,14 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
 def kinetic_gradient(tree: _Tree) -> tuple[list, list]:
     """``dT/dx_j`` and ``dT/dxd_j`` per joint, each one pairing of the composite momentum.
 
-    Turning joint ``j`` turns its subtree about ``s_j`` (in the ground's frame, every axis and
-    inertia below ``j`` by ``s_j x``) and leaves its parent's velocity ``v_p`` behind: the
-    velocities of the subtree change by ``s_j x (v_i - v_p)`` and their inertias rotate, and the
-    two rotations cancel in ``T = 1/2 sum_i v_i . I_i v_i``; what is left is
-    ``dT/dx_j = hc_j . (v_p x s_j) = hc_j . (v_j x s_j) = Sdot_j . hc_j`` (``v_j - v_p`` is along
-    ``s_j``), and ``dT/dxd_j = s_j . hc_j`` (the momentum, ``M xd``). O(1) per joint after the
-    velocity recursion, against forward-mode tangents of T in every coordinate, O(n) each: what
-    the second derivatives of the symplectic integrator are taken of.
+    Turning joint ``j`` turns its subtree about ``s_j`` and leaves its parent's velocity ``v_p``
+    behind; the subtree's rotation cancels in ``T``, which leaves ``dT/dx_j = hc_j . (v_p x s_j)
+    = Sdot_j . hc_j`` (``v_j - v_p`` is along ``s_j``) and ``dT/dxd_j = s_j . hc_j`` (``M xd``):
+    O(1) per joint after the velocity recursion, where forward-mode tangents of T cost O(n) each.
     """
     t = tree.t
-    T_q = [t(sdot(tree.sdot[i], tree.hc[i])) for i in range(len(tree.joints))]
-    p = [t(sdot(tree.maps[i].axis, tree.hc[i])) for i in range(len(tree.joints))]
-    return T_q, p
+    joints = range(len(tree.joints))
+    return [t(sdot(tree.sdot[i], tree.hc[i])) for i in joints], [t(sdot(tree.maps[i].axis, tree.hc[i])) for i in joints]
 
 
 def _kinematic_frames(tree: _Tree, n: int) -> tuple[KinematicFrame, ...]:
