@@ -1,27 +1,35 @@
 """The compiled dynamics as a Python object: numpy in, numpy out, through ctypes.
 
 Input: :class:`~fmugen.derive.Dynamics`, a folder and a precision. Output: a :class:`Library`
-whose methods call the generated C functions (in double the same code the FMU uses), compiled
-into that folder.
+whose methods call the generated C functions (in double the same code the FMU uses), each
+generated and compiled into that folder when it is first called.
+
+Generating and compiling every function takes far longer than the few most users call (the
+derivatives and the regressors are most of the code: bench/RESULTS.md, "Library"), so
+:func:`compile_library` compiles nothing but what is asked for: each function into a shared
+object of its own, in a subfolder named by the function and a hash of its generated C. A
+shared object already there for the same C is loaded, not compiled again.
 """
 from __future__ import annotations
 
 import ctypes
 import hashlib
-from collections.abc import Mapping
+import threading
+from collections.abc import Iterable, Mapping
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 from sympy import Symbol as sp_symbol
 from sympy import sympify as sp_sympify
 
-from .codegen import CConfig, Precision, c_files
+from .codegen import CConfig, Precision, c_files, generate
 from .codegen.config import ForwardDynamics
 from .codegen.c import sources
 from .derive import Dynamics
 from .errors import FmugenError
 from .files import write_files
-from .fmu.build import compile_shared
+from .fmu.build import compile_shared, find_compiler
 
 _STATUS = {-1: "a NULL pointer was passed", -2: "the inertia matrix is not positive definite",
            -3: "an invalid size or index argument"}
@@ -44,7 +52,10 @@ class Library:
     name
         Model name.
     path
-        The shared library.
+        The shared library holding every function; for a library of :func:`compile_library`,
+        the folder of the shared objects (one per function: :attr:`paths`).
+    paths
+        Each function compiled so far mapped to its shared object.
     nq, nv
         Lengths of q and of qd (equal, :attr:`dof`, for a fixed base; 7 + n and 6 + n for a
         floating base with n joints, whose :attr:`dof` is nq).
@@ -57,14 +68,16 @@ class Library:
     parameters
         Parameter names mapped to their default values, in ``p[]`` order.
     operations
-        Operation counts of each generated function (adds, muls, funcs).
+        Operation counts of each generated function (adds, muls, funcs); for a library of
+        :func:`compile_library` every function is generated (not compiled) to count them, the
+        first time they are read.
     precision
         The C type the library computes in (``double`` or ``float``); arguments are converted
         to it and results returned as float64 arrays either way.
     """
 
-    def __init__(self, path: Path, dynamics: Dynamics, operations: dict[str, dict[str, int]],
-                 precision: Precision = "double") -> None:
+    def __init__(self, path: Path, dynamics: Dynamics, operations: dict[str, dict[str, int]] | None,
+                 precision: Precision = "double", builder: _Builder | None = None) -> None:
         self.path = Path(path)
         self.name = dynamics.name
         self.dof = dynamics.dof
@@ -74,12 +87,40 @@ class Library:
         self.frame_names = dynamics.frame_names
         self.parameters = {p.name: p.value for p in dynamics.parameters}
         self.n_external = len(dynamics.inputs)
-        self.operations = operations
+        self._operations = operations
         self.precision = precision
         self._dtype, self._pointer = _DTYPES[precision]
-        self._lib = ctypes.CDLL(str(self.path))
+        self._builder = builder
+        self._lib = None if builder else ctypes.CDLL(str(self.path))
+        self._loaded: dict[str, ctypes.CDLL] = {}
+        self.paths: dict[str, Path] = {}
+        self._lock = threading.Lock()  # one thread compiles a function; the others wait for it
         self._defaults = np.array(list(self.parameters.values()), dtype=float)
         self._dynamics = dynamics
+
+    @property
+    def operations(self) -> dict[str, dict[str, int]]:
+        if self._operations is None:
+            self._operations = self._builder.operations()
+        return self._operations
+
+    def compile(self, functions: Iterable[str]) -> None:
+        """Compile these generated functions now (each is compiled on its first call otherwise)."""
+        for fn in functions:
+            self._function(fn)
+
+    def _function(self, fn: str):
+        """The C function ``<name>_<fn>``, compiled first if it is not yet."""
+        with self._lock:
+            if fn not in self._loaded:
+                if self._builder is None:
+                    self._loaded[fn] = self._lib
+                    self.paths[fn] = self.path
+                else:
+                    path = self._builder.shared_object(fn)
+                    self._loaded[fn] = ctypes.CDLL(str(path))
+                    self.paths[fn] = path
+            return getattr(self._loaded[fn], f"{self.name}_{fn}")
 
     def _params(self, params: Mapping[str, float] | None) -> np.ndarray:
         p = self._defaults.copy()
@@ -102,7 +143,7 @@ class Library:
               frame: int | None = None) -> list[np.ndarray]:
         outs = [np.zeros(s if s else (1,), dtype=self._dtype) for s in out_shapes]
         inputs = [np.ascontiguousarray(a, dtype=self._dtype) for a in inputs]
-        func = getattr(self._lib, f"{self.name}_{fn}")
+        func = self._function(fn)
         func.restype = ctypes.c_int
         args = [a.ctypes.data_as(self._pointer) for a in inputs]
         if frame is not None:
@@ -286,31 +327,59 @@ class Library:
         return float(T), float(U)
 
 
+class _Builder:
+    """Generates and compiles one function of a derived model at a time, into a folder."""
+
+    def __init__(self, dyn: Dynamics, directory: Path, config: CConfig) -> None:
+        self.dyn, self.directory, self.config = dyn, directory, config
+
+    def shared_object(self, fn: str) -> Path:
+        """The shared object of ``fn``: the one in the folder for the same generated C, else
+        generated and compiled now."""
+        code, files = c_files(self.dyn, replace(self.config, functions=(fn,)))
+        digest = hashlib.sha256("".join(k + files[k] for k in sorted(files)).encode()).hexdigest()[:12]
+        folder = self.directory / f"{fn}-{digest}"
+        output = folder / f"lib{self.dyn.name}_{fn}.so"
+        if not output.exists():  # (compile_shared moves the library into place when it is whole)
+            write_files(files, folder)
+            compile_shared([folder / f for f in sources(code)], output, [folder])
+        return output
+
+    def operations(self) -> dict[str, dict[str, int]]:
+        """The operation counts of every function (generated, not written or compiled)."""
+        return generate(self.dyn, self.config).operations
+
+
 def compile_library(dyn: Dynamics, directory: str | Path, precision: Precision = "double",
-                    forward_dynamics: ForwardDynamics = "auto") -> Library:
-    """Generate a derived model's C code into ``directory``, compile it and load it.
+                    forward_dynamics: ForwardDynamics = "auto", functions: Iterable[str] = ()) -> Library:
+    """A derived model's C library in ``directory``: each function generated and compiled on
+    its first call (or now, for ``functions``), into a shared object of its own.
 
     Parameters
     ----------
     dyn
         A :func:`fmugen.derive` result.
     directory
-        Where the C files and the shared library go (created if missing).
+        Where the C files and the shared objects go (created if missing), a subfolder
+        ``<function>-<hash of its C>`` for each function; one already there is reused.
     precision
         The C type of the generated code: ``double`` or ``float``.
     forward_dynamics
         ``"auto"``, ``"articulated"`` or ``"cholesky"``: how forward dynamics solves for qdd
         (:attr:`fmugen.codegen.CConfig.forward_dynamics`).
+    functions
+        Generated functions to compile now (``"mass_matrix"``, ``"forward_dynamics"``, ...: the
+        C names after the model's prefix).
 
     Returns
     -------
     Library
-        The loaded library.
+        The library; its methods compile what they call.
     """
-    code, files = c_files(dyn, CConfig(precision, lagrangian_derivatives=True, forward_dynamics=forward_dynamics))
+    config = CConfig(precision, lagrangian_derivatives=True, forward_dynamics=forward_dynamics)
+    find_compiler()  # no compiler is an error now, not at the first call
     directory = Path(directory)
-    write_files(files, directory)
-    digest = hashlib.sha256("".join(files[k] for k in sorted(files)).encode()).hexdigest()[:12]
-    output = directory / f"lib{dyn.name}-{digest}.so"
-    compile_shared([directory / f for f in sources(code)], output, [directory])
-    return Library(output, dyn, code.operations, precision)
+    directory.mkdir(parents=True, exist_ok=True)
+    lib = Library(directory, dyn, None, precision, _Builder(dyn, directory, config))
+    lib.compile(functions)
+    return lib

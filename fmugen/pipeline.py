@@ -128,17 +128,18 @@ def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[s
 
 def compile_library(model_or_dynamics: ModelLike, directory: str | Path,
                     fixed_parameters: bool | None = None, precision: Precision = "double",
-                    check: bool = True, forward_dynamics: str = "auto"):
-    """Generate the C code of a model, compile it and load it as a :class:`~fmugen.library.Library`.
+                    check: bool = True, forward_dynamics: str = "auto", functions: tuple[str, ...] = ()):
+    """The C code of a model as a :class:`~fmugen.library.Library`: each function generated,
+    compiled and loaded on its first call (``functions``: these now).
 
-    ``directory`` receives the C files and the shared library; ``fixed_parameters`` and
+    ``directory`` receives the C files and the shared objects; ``fixed_parameters`` and
     ``check`` as in :func:`build_fmu`, ``precision`` as in :func:`write_c`; ``forward_dynamics``
     (``"auto"``, ``"articulated"``, ``"cholesky"``) as :attr:`fmugen.codegen.CConfig.forward_dynamics`.
     """
     from .library import compile_library as _compile
 
     return _compile(checked(as_dynamics(model_or_dynamics, fixed_parameters), check), directory, precision,
-                    forward_dynamics)
+                    forward_dynamics, functions)
 
 
 def report(model_or_dynamics: ModelLike | str | Path, path: str | Path, latex: str | Path | None = None,

@@ -30,6 +30,12 @@ SUPPORT_HEADER = "fmugen_linalg.h"
 #: The parts of a split function go into files of about this many operations each: few enough
 #: compiler processes (each costs its start-up and the headers), enough to compile in parallel.
 FILE_OPS = 12000
+#: The functions of the derivative and regressor groups: a group is generated only when one of
+#: its functions is asked for (:attr:`CConfig.functions`), so that a library that compiles one
+#: function at a time (:mod:`fmugen.library`) does not pay for the others.
+DERIVATIVE_FUNCTIONS = ("inverse_dynamics_derivatives", "forward_dynamics_derivatives", "energy_derivatives",
+                        "lagrangian_derivatives")
+REGRESSOR_FUNCTIONS = ("regressor", "base_regressor")
 
 
 @dataclass(frozen=True)
@@ -76,10 +82,16 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     prepared = Prepared([dyn.program.tape])
     # a floating base has no derivatives or regressor yet: its C is the functions of the tape
     tangents = not dyn.floating_base
+
+    def asked(group: tuple[str, ...]) -> bool:  # a group not asked for is not generated at all
+        return not config.functions or bool(set(group) & set(config.functions))
+
     functions = (c_functions(dyn, config, prepared)
-                 + (derivative_functions(dyn, config, prepared) if config.derivatives and tangents else [])
+                 + (derivative_functions(dyn, config, prepared)
+                    if config.derivatives and tangents and asked(DERIVATIVE_FUNCTIONS) else [])
                  + kinematics_functions(dyn, config, prepared)
-                 + (regressor_functions(dyn, config, prepared) if config.regressor and tangents else []))
+                 + (regressor_functions(dyn, config, prepared)
+                    if config.regressor and tangents and asked(REGRESSOR_FUNCTIONS) else []))
     if config.functions:
         unknown = sorted(set(config.functions) - {f.name for f in functions})
         if unknown:

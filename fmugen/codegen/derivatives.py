@@ -71,48 +71,50 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
 
     # forward dynamics derivatives: M and the right-hand side first, factor and solve for qdd
     # (unrolled, see solve.py), then the tangents at qdd, each column solved as it is computed
-    out = dyn.program.outputs
-    rhs = forward_dynamics_rhs(dyn)
-    M = out["M"]
-    first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
-    first_order = tape.closure(first)
-    tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
-    tape_ops = tape.operations(first + tangents + list(J.dQe_dF), hoisted)
-    body = entry_lines(tape, first_order, fd_printer, first, tape_ops)
-    lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), lambda i: fd_printer.doprint(rhs[i]),
-                                   lambda i: f"qdd[{i}]", config)
-    body += lines + ["(void)qdd; /* not every model's tangents depend on the accelerations */"]
-    seen = set(first_order)
-    later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]
-    body.append("/* the tangents of inverse dynamics at these accelerations */")
-    body += entry_lines(tape, later, fd_printer, tangents + list(J.dQe_dF), tape_ops)
+    forward = None
+    if wanted("forward_dynamics_derivatives"):
+        out = dyn.program.outputs
+        rhs = forward_dynamics_rhs(dyn)
+        M = out["M"]
+        first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
+        first_order = tape.closure(first)
+        tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
+        tape_ops = tape.operations(first + tangents + list(J.dQe_dF), hoisted)
+        body = entry_lines(tape, first_order, fd_printer, first, tape_ops)
+        lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), lambda i: fd_printer.doprint(rhs[i]),
+                                       lambda i: f"qdd[{i}]", config)
+        body += lines + ["(void)qdd; /* not every model's tangents depend on the accelerations */"]
+        seen = set(first_order)
+        later = [i for i in tape.closure(tangents + list(J.dQe_dF)) if i not in seen]
+        body.append("/* the tangents of inverse dynamics at these accelerations */")
+        body += entry_lines(tape, later, fd_printer, tangents + list(J.dQe_dF), tape_ops)
 
-    def column(name, cols, c, value):
-        """Solve for column c of the n x cols row-major output ``name`` (value(k): its entry
-        in row k before the solve, a SymPy expression)."""
-        def rhs_c(k):
-            e = sp.sympify(value(k))
-            return None if e == 0 else fd_printer.doprint(e)
-        return substitute_lines(n, rhs_c, lambda k: f"{name}[{k * cols + c}]", config)
+        def column(name, cols, c, value):
+            """Solve for column c of the n x cols row-major output ``name`` (value(k): its entry
+            in row k before the solve, a SymPy expression)."""
+            def rhs_c(k):
+                e = sp.sympify(value(k))
+                return None if e == 0 else fd_printer.doprint(e)
+            return substitute_lines(n, rhs_c, lambda k: f"{name}[{k * cols + c}]", config)
 
-    for name, cols, value in (
-        ("dqdd_dq", n, lambda c: lambda k: -J.dtau_dq[k, c]),
-        ("dqdd_dqd", n, lambda c: lambda k: -J.dtau_dqd[k, c]),
-        ("dqdd_du", nu, lambda c: (lambda k: 1 if k == c else 0) if c < n else (lambda k: J.dQe_dF[k, c - n])),
-    ):
-        for c in range(cols):
-            lines, ops = column(name, cols, c, value(c))
-            body += lines
-            solve_ops = add_ops(solve_ops, ops)
-    fd_ops = add_ops(tape_ops, solve_ops)
-    forward = make(
-        "forward_dynamics_derivatives",
-        "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"
-        + (f", u holding the {n} generalized forces and then the {nf} external force components" if nf else "")
-        + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1"
-        + (" [I, J^T]" if nf else "") + " (the op count includes the unrolled Cholesky solves)",
-        ("p", "q", "qd", "u", "dqdd_dq", "dqdd_dqd", "dqdd_du"), ("dqdd_dq", "dqdd_dqd", "dqdd_du"),
-        body, fd_ops, (f"{real} qdd[{n}];",))
+        for name, cols, value in (
+            ("dqdd_dq", n, lambda c: lambda k: -J.dtau_dq[k, c]),
+            ("dqdd_dqd", n, lambda c: lambda k: -J.dtau_dqd[k, c]),
+            ("dqdd_du", nu, lambda c: (lambda k: 1 if k == c else 0) if c < n else (lambda k: J.dQe_dF[k, c - n])),
+        ):
+            for c in range(cols):
+                lines, ops = column(name, cols, c, value(c))
+                body += lines
+                solve_ops = add_ops(solve_ops, ops)
+        fd_ops = add_ops(tape_ops, solve_ops)
+        forward = make(
+            "forward_dynamics_derivatives",
+            "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"
+            + (f", u holding the {n} generalized forces and then the {nf} external force components" if nf else "")
+            + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1"
+            + (" [I, J^T]" if nf else "") + " (the op count includes the unrolled Cholesky solves)",
+            ("p", "q", "qd", "u", "dqdd_dq", "dqdd_dqd", "dqdd_du"), ("dqdd_dq", "dqdd_dqd", "dqdd_du"),
+            body, fd_ops, (f"{real} qdd[{n}];",))
 
     energy_picked = [(f"dT_dq[{i}]", J.dT_dq[i]) for i in range(n)]
     energy_picked += [(f"dT_dqd[{i}]", J.dT_dqd[i]) for i in range(n)]
@@ -120,8 +122,9 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
     energy = function(
         "energy_derivatives",
         "gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g)",
-        ("p", "q", "qd", "dT_dq", "dT_dqd", "dU_dq"), ("dT_dq", "dT_dqd", "dU_dq"), energy_picked, printer)
-    if not config.lagrangian_derivatives:
+        ("p", "q", "qd", "dT_dq", "dT_dqd", "dU_dq"), ("dT_dq", "dT_dqd", "dU_dq"), energy_picked,
+        printer) if wanted("energy_derivatives") else None
+    if not config.lagrangian_derivatives or not wanted("lagrangian_derivatives"):
         return [f for f in (inverse, forward, energy) if f is not None]
     L = lagrangian_derivatives(dyn)
     lagrangian_picked = [(f"phi[{k}]", L.phi[k]) for k in range(n)]

@@ -40,7 +40,8 @@ def configurations(pm, n: int, seed: int):
 
 def test_header_sizes(quadruped):
     lib, pm, dyn = quadruped
-    header = (lib.path.parent / f"{dyn.name}_dynamics.h").read_text()
+    lib.M(pin.neutral(pm))
+    header = (lib.paths["mass_matrix"].parent / f"{dyn.name}_dynamics.h").read_text()
     NAME = dyn.name.upper()
     assert re.search(rf"#define {NAME}_NQ {pm.nq}\b", header) and re.search(rf"#define {NAME}_NV {pm.nv}\b", header)
     assert "quaternion stored x y z w" in header

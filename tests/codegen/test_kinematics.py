@@ -157,7 +157,7 @@ def test_unknown_frames_are_errors(library):
     lib = library("puma560")
     with pytest.raises(KeyError, match="no frame 'tool'"):
         lib.frame_pose(np.zeros(6), "tool")
-    fn = getattr(lib._lib, "puma560_frame_pose")
+    fn = lib._function("frame_pose")
     p, q, out = (np.zeros(k) for k in (max(len(lib.parameters), 1), 6, 12))
     ptr = ctypes.POINTER(ctypes.c_double)
     for frame in (-1, len(lib.frame_names)):

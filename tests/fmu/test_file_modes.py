@@ -9,6 +9,7 @@ import stat
 import zipfile
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 import fmugen
@@ -43,8 +44,10 @@ def test_generated_files_honour_the_umask(tmp_path: Path, umask: int) -> None:
     with zipfile.ZipFile(fmu) as archive:  # the members' own modes are fixed, umask or not
         assert (archive.getinfo("binaries/linux64/arm.so").external_attr >> 16) & 0o777 == 0o755
     lib = fmugen.compile_library(model, tmp_path / "lib")
-    assert _mode(lib.path) == 0o777 & ~umask  # the compiler's own output: executable
-    assert all(_mode(p) == 0o666 & ~umask for p in (tmp_path / "lib").glob("*.[ch]"))
+    lib.M(np.zeros(lib.nq))  # compiled on its first call
+    assert _mode(lib.paths["mass_matrix"]) == 0o777 & ~umask  # the compiler's own output: executable
+    sources = list((tmp_path / "lib").glob("*/*.[ch]"))
+    assert sources and all(_mode(p) == 0o666 & ~umask for p in sources)
     script = write_atomic(tmp_path / "run.sh", lambda fh: fh.write(b"#!/bin/sh\n"), executable=True)
     assert _mode(script) == 0o777 & ~umask
     # replacing a file takes the new mode, and leaves no temporary file behind
