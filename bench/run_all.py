@@ -27,6 +27,7 @@ BENCHMARKS = (
     ("runtime", "runtime/run.py"),
     ("derivatives", "derivatives.py"),
     ("fmu", "fmu.py"),
+    ("library", "library.py"),
     ("embedded", "embedded.py"),
     ("corpus", "corpus.py"),
     ("importer_jacobian", "importer_jacobian.py"),

@@ -210,7 +210,9 @@ class Library:
     def inverse_dynamics_derivatives(self, q, qd, qdd, params: Mapping[str, float] | None = None,
                                      fext=None) -> tuple[np.ndarray, np.ndarray]:
         """Exact ``(d tau / d q, d tau / d qd)`` of :meth:`inverse_dynamics` (n x n each, row k,
-        column i: ``d tau_k / d x_i``), friction included."""
+        column i: ``d tau_k / d x_i``), friction included. A floating base's are nv x nv, in q
+        in the tangent space (the base's displacement in the base frame, then the joints), as
+        Pinocchio's ``computeRNEADerivatives``."""
         n = self.nv
         args = [self._params(params), self._vec("q", q, self.nq), self._vec("qd", qd), self._vec("qdd", qdd),
                 *self._fext(fext)]
@@ -222,7 +224,9 @@ class Library:
         """Exact ``(d qdd / d q, d qdd / d qd, d qdd / d u)`` of :meth:`forward_dynamics`.
 
         The first two are n x n; ``d qdd / d u`` is ``M^-1`` (n x n), followed by ``M^-1 J^T``
-        (the external force components) when the model declares forces.
+        (the external force components) when the model declares forces. A floating base's are
+        in the tangent space, as Pinocchio's ``computeABADerivatives`` (see
+        :meth:`inverse_dynamics_derivatives`).
         """
         n = self.nv
         u_all = np.concatenate([self._vec("u", u), *self._fext(fext)])
@@ -231,14 +235,19 @@ class Library:
         return dq, dqd, du
 
     def energy_derivatives(self, q, qd, params: Mapping[str, float] | None = None):
-        """``(dT/dq, dT/dqd, dU/dq)``: the energy gradients (``dT/dqd = M qd``, ``dU/dq = g``)."""
+        """``(dT/dq, dT/dqd, dU/dq)``: the energy gradients (``dT/dqd = M qd``, ``dU/dq = g``; a floating
+        base's in q in the tangent space, nv entries)."""
         n = self.nv
         args = [self._params(params), self._vec("q", q, self.nq), self._vec("qd", qd)]
         return tuple(self._call("energy_derivatives", args, [(n,), (n,), (n,)]))
 
     def lagrangian_derivatives(self, q, qd, params: Mapping[str, float] | None = None, fext=None):
         """``(phi, d phi / d q, d phi / d qd, d (M qd) / d q)`` with ``phi = dL/dq + Q + J^T F`` (friction
-        and external forces, the inputs u excluded): what the variational integrator's Newton step needs."""
+        and external forces, the inputs u excluded): what the variational integrator's Newton step needs
+        (a fixed base's only)."""
+        if self.floating_base:
+            raise FmugenError(f"{self.name}: lagrangian_derivatives (the symplectic integrator's) are not "
+                              "available for a floating base")
         n = self.nv
         args = [self._params(params), self._vec("q", q, self.nq), self._vec("qd", qd), *self._fext(fext)]
         return tuple(self._call("lagrangian_derivatives", args, [(n,), (n, n), (n, n), (n, n)]))

@@ -80,18 +80,18 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # a floating base has no derivatives or regressor yet: its C is the functions of the tape
-    tangents = not dyn.floating_base
+    # a floating base has no regressor yet (its derivatives are in the tangent space: derive/derivatives.py)
+    regressor = config.regressor and not dyn.floating_base
 
     def asked(group: tuple[str, ...]) -> bool:  # a group not asked for is not generated at all
         return not config.functions or bool(set(group) & set(config.functions))
 
     functions = (c_functions(dyn, config, prepared)
                  + (derivative_functions(dyn, config, prepared)
-                    if config.derivatives and tangents and asked(DERIVATIVE_FUNCTIONS) else [])
+                    if config.derivatives and asked(DERIVATIVE_FUNCTIONS) else [])
                  + kinematics_functions(dyn, config, prepared)
                  + (regressor_functions(dyn, config, prepared)
-                    if config.regressor and tangents and asked(REGRESSOR_FUNCTIONS) else []))
+                    if regressor and asked(REGRESSOR_FUNCTIONS) else []))
     if config.functions:
         unknown = sorted(set(config.functions) - {f.name for f in functions})
         if unknown:

@@ -41,6 +41,11 @@ class CConfig:
     lagrangian_derivatives
         Also emit ``<name>_lagrangian_derivatives`` (second derivatives for the FMU's symplectic
         integrator; off by default: for a 7-axis arm it is large, and embedded targets do not need it).
+    configuration_derivatives
+        A floating base's derivative functions differentiate in the NQ entries of q (the FMU's
+        states: ``d qdd / d q`` is NV x NQ, ``dT_dq`` and ``dU_dq`` have NQ entries) instead of
+        the tangent space (NV, as Pinocchio's; the default, the C library's). No change for a
+        fixed base.
     split_ops
         A function with more operations (adds + muls) than this is split into parts of about
         ``part_ops`` operations each (:mod:`fmugen.codegen.split`), in source files of their own
@@ -68,6 +73,7 @@ class CConfig:
     derivatives: bool = True
     regressor: bool = True
     lagrangian_derivatives: bool = False
+    configuration_derivatives: bool = False
     split_ops: int = 4000
     part_ops: int = 1000
     forward_dynamics: ForwardDynamics = "auto"

@@ -29,10 +29,15 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
                          prepared: Prepared | None = None) -> list[Function]:
     """The derivative functions of a derived model, in the order the header declares them
     (reading the prepared parameters ``w`` when ``prepared``)."""
-    n, nf = dyn.dof, len(dyn.inputs)
+    n, nf = dyn.nv, len(dyn.inputs)
     nu = n + nf
     tape = dyn.program.tape
-    J = jacobians(dyn)
+    J = jacobians(dyn, config.configuration_derivatives)
+    nd = J.dtau_dq.cols  # columns in q: n, or a floating base's NQ entries of q
+    # a floating base's doc says in which coordinates q's derivatives are
+    space = "" if not dyn.floating_base else (
+        "; in q: the tangent space (the base's displacement in its own frame, then the joints), as Pinocchio's"
+        if nd == n else f"; in q: its {nd} entries (the configuration's), d/dq of a vector {n} x {nd}")
     params = dyn.parameters
     slots = printer_slots(dyn, prepared)
     fext = {w: f"fext[{j}]" for j, w in enumerate(dyn.inputs)}
@@ -59,13 +64,13 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         return not config.functions or name in config.functions
 
     # inverse dynamics derivatives
-    id_picked = [(f"dtau_dq[{k * n + i}]", J.dtau_dq[k, i]) for k, i in cells]
+    id_picked = [(f"dtau_dq[{k * nd + i}]", J.dtau_dq[k, i]) for k in range(n) for i in range(nd)]
     id_picked += [(f"dtau_dqd[{k * n + i}]", J.dtau_dqd[k, i]) for k, i in cells]
     inverse = function(
         "inverse_dynamics_derivatives",
         "d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd"
         + (" and fext" if nf else "") + " (friction included), n x n row-major: row k, column i is"
-        " d tau_k / d x_i",
+        " d tau_k / d x_i" + space,
         ("p", "q", "qd", "qdd", *(("fext",) if nf else ()), "dtau_dq", "dtau_dqd"),
         ("dtau_dq", "dtau_dqd"), id_picked, printer) if wanted("inverse_dynamics_derivatives") else None
 
@@ -78,7 +83,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         M = out["M"]
         first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
         first_order = tape.closure(first)
-        tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
+        tangents = [-J.dtau_dq[k, i] for k in range(n) for i in range(nd)] + [-J.dtau_dqd[k, i] for k, i in cells]
         tape_ops = tape.operations(first + tangents + list(J.dQe_dF), hoisted)
         body = entry_lines(tape, first_order, fd_printer, first, tape_ops)
         lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), lambda i: fd_printer.doprint(rhs[i]),
@@ -98,7 +103,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
             return substitute_lines(n, rhs_c, lambda k: f"{name}[{k * cols + c}]", config)
 
         for name, cols, value in (
-            ("dqdd_dq", n, lambda c: lambda k: -J.dtau_dq[k, c]),
+            ("dqdd_dq", nd, lambda c: lambda k: -J.dtau_dq[k, c]),
             ("dqdd_dqd", n, lambda c: lambda k: -J.dtau_dqd[k, c]),
             ("dqdd_du", nu, lambda c: (lambda k: 1 if k == c else 0) if c < n else (lambda k: J.dQe_dF[k, c - n])),
         ):
@@ -112,19 +117,19 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
             "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"
             + (f", u holding the {n} generalized forces and then the {nf} external force components" if nf else "")
             + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1"
-            + (" [I, J^T]" if nf else "") + " (the op count includes the unrolled Cholesky solves)",
+            + (" [I, J^T]" if nf else "") + " (the op count includes the unrolled Cholesky solves)" + space,
             ("p", "q", "qd", "u", "dqdd_dq", "dqdd_dqd", "dqdd_du"), ("dqdd_dq", "dqdd_dqd", "dqdd_du"),
             body, fd_ops, (f"{real} qdd[{n}];",))
 
-    energy_picked = [(f"dT_dq[{i}]", J.dT_dq[i]) for i in range(n)]
+    energy_picked = [(f"dT_dq[{i}]", J.dT_dq[i]) for i in range(nd)]
     energy_picked += [(f"dT_dqd[{i}]", J.dT_dqd[i]) for i in range(n)]
-    energy_picked += [(f"dU_dq[{i}]", J.dU_dq[i]) for i in range(n)]
+    energy_picked += [(f"dU_dq[{i}]", J.dU_dq[i]) for i in range(nd)]
     energy = function(
         "energy_derivatives",
-        "gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g)",
+        "gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g)" + space,
         ("p", "q", "qd", "dT_dq", "dT_dqd", "dU_dq"), ("dT_dq", "dT_dqd", "dU_dq"), energy_picked,
         printer) if wanted("energy_derivatives") else None
-    if not config.lagrangian_derivatives or not wanted("lagrangian_derivatives"):
+    if not config.lagrangian_derivatives or not wanted("lagrangian_derivatives") or dyn.floating_base:
         return [f for f in (inverse, forward, energy) if f is not None]
     L = lagrangian_derivatives(dyn)
     lagrangian_picked = [(f"phi[{k}]", L.phi[k]) for k in range(n)]

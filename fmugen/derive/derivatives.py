@@ -38,10 +38,11 @@ class _Tangents:
             self._partials[i] = tuple((s, sp.diff(rhs, s)) for s in sorted(rhs.free_symbols, key=str))
         return self._partials[i]
 
-    def derivatives(self, exprs: list[sp.Expr], wrt: sp.Symbol) -> list[sp.Expr]:
-        """``d expr / d wrt`` for each of ``exprs`` (tape expressions), recorded on the tape."""
+    def derivatives(self, exprs: list[sp.Expr], wrt: sp.Symbol | dict[sp.Symbol, sp.Expr]) -> list[sp.Expr]:
+        """``d expr / d wrt`` for each of ``exprs`` (tape expressions), recorded on the tape; ``wrt``
+        a symbol, or a direction: the seed tangent of each argument it moves."""
         t = self.tape
-        tangent: dict[sp.Symbol, sp.Expr] = {wrt: sp.S.One}
+        tangent: dict[sp.Symbol, sp.Expr] = dict(wrt) if isinstance(wrt, dict) else {wrt: sp.S.One}
         for i in t.closure(exprs):
             sym = t.entries[i][0]
             terms = [d * tangent[s] for s, d in self._entry_partials(i) if s in tangent]
@@ -65,11 +66,12 @@ class Jacobians:
     ----------
     dtau_dq, dtau_dqd
         ``d tau / d q`` and ``d tau / d qd`` (n x n, row k, column i: ``d tau_k / d x_i``) of the
-        inverse dynamics ``tau = M qdd + c + g + f - J^T F`` at fixed qdd and F.
+        inverse dynamics ``tau = M qdd + c + g + f - J^T F`` at fixed qdd and F (a floating base:
+        NV rows; NV columns, or NQ in the entries of q, :func:`jacobians`).
     dQe_dF
         ``d (J^T F) / d F`` (n x number of force inputs): the transposed force Jacobians.
     dT_dq, dT_dqd, dU_dq
-        Gradients of the kinetic and potential energy (n x 1).
+        Gradients of the kinetic and potential energy (n x 1; in q as many as dtau_dq's columns).
     """
 
     dtau_dq: sp.Matrix
@@ -107,13 +109,37 @@ def forward_dynamics_rhs(dyn: Dynamics) -> sp.Matrix:
 _RECORDING = threading.Lock()
 
 
-def jacobians(dyn: Dynamics) -> Jacobians:
-    """The exact first derivatives of ``dyn`` (computed once per derivation, then cached)."""
+def jacobians(dyn: Dynamics, configuration: bool = False) -> Jacobians:
+    """The exact first derivatives of ``dyn`` (computed once per derivation, then cached).
+
+    A floating base's derivatives in q are taken in the tangent space, as Pinocchio's
+    ``computeRNEADerivatives`` and ``computeABADerivatives`` (NV columns: the base's displacement
+    in the base frame, :func:`q_directions`), or with ``configuration`` in the NQ entries of q
+    themselves (what the FMU, whose states they are, needs). A fixed base's are the same either way.
+    """
+    key = "jacobians_configuration" if configuration and dyn.floating_base else "jacobians"
     cache = dyn._expanded  # the derivation's own cache of derived results
     with _RECORDING:
-        if "jacobians" not in cache:
-            cache["jacobians"] = _jacobians(dyn)
-    return cache["jacobians"]
+        if key not in cache:
+            cache[key] = _jacobians(dyn, configuration)
+    return cache[key]
+
+
+def q_directions(dyn: Dynamics, configuration: bool = False) -> list[sp.Symbol | dict[sp.Symbol, sp.Expr]]:
+    """The directions of the derivatives in q: each entry of q, or, on a floating base (unless
+    ``configuration``), the tangent space's NV: ``d/de f(integrate(q, e))`` at ``e = 0`` for the
+    base's six (seeds ``dq/de_k = configuration_rate(q, e_k)``: ``R e_k`` on the position, ``1/2
+    quat (x) (e_k, 0)`` on the quaternion), then each joint's coordinate."""
+    if not dyn.floating_base or configuration:
+        return list(dyn.q)
+    from .free_flyer import NQ_BASE, NV_BASE, configuration_rate
+
+    t = dyn.program.tape
+    seeds = []
+    for k in range(NV_BASE):
+        rate = configuration_rate(dyn.q, [1 if j == k else 0 for j in range(dyn.nv)])
+        seeds.append({dyn.q[j]: t(rate[j]) for j in range(NQ_BASE) if rate[j] != 0})
+    return seeds + list(dyn.q[NQ_BASE:])
 
 
 def _twice(tape: Tape, e: sp.Expr) -> sp.Expr:
@@ -129,14 +155,15 @@ def _twice(tape: Tape, e: sp.Expr) -> sp.Expr:
     return sign * 2 * e
 
 
-def _jacobians(dyn: Dynamics) -> Jacobians:
-    n = dyn.dof
+def _jacobians(dyn: Dynamics, configuration: bool) -> Jacobians:
+    n = dyn.nv
     tangents = _Tangents(dyn.program.tape)
     out = dyn.program.outputs
     tau = list(inverse_dynamics_vector(dyn))
     T, U = out["T"][0], out["U"][0]
-    cols_q = [tangents.derivatives([*tau, T, U], x) for x in dyn.q]
-    if dyn.model.lagrangian is None and dyn.model.links:
+    directions = q_directions(dyn, configuration)
+    cols_q = [tangents.derivatives([*tau, T, U], x) for x in directions]
+    if dyn.model.lagrangian is None and dyn.model.links and "S" in out:
         # a kinematic tree: tau = M qdd + S qd + g + f - J^T F with the Christoffel S, so
         # d(S qd)/dqd = 2 S (the Christoffel symbols are symmetric); only the friction f = -Q
         # (and T) need tangents in qd. About half the work of differentiating the recursion.
@@ -151,13 +178,14 @@ def _jacobians(dyn: Dynamics) -> Jacobians:
         cols_qd = [tangents.derivatives([*tau, T], x) for x in dyn.qd]
     Qe = list(out["Q_ext"]) if dyn.inputs else []
     cols_F = [tangents.derivatives(Qe, w) for w in dyn.inputs]
+    nd = len(directions)
     return Jacobians(
-        dtau_dq=sp.Matrix(n, n, lambda k, i: cols_q[i][k]),
+        dtau_dq=sp.Matrix(n, nd, lambda k, i: cols_q[i][k]),
         dtau_dqd=sp.Matrix(n, n, lambda k, i: cols_qd[i][k]),
         dQe_dF=sp.Matrix(n, len(dyn.inputs), lambda k, j: cols_F[j][k]),
-        dT_dq=sp.Matrix([cols_q[i][n] for i in range(n)]),
+        dT_dq=sp.Matrix([cols_q[i][n] for i in range(nd)]),
         dT_dqd=sp.Matrix([cols_qd[i][n] for i in range(n)]),
-        dU_dq=sp.Matrix([cols_q[i][n + 1] for i in range(n)]),
+        dU_dq=sp.Matrix([cols_q[i][n + 1] for i in range(nd)]),
     )
 
 
@@ -186,6 +214,11 @@ class LagrangianDerivatives:
 def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
     """Second derivatives of the Lagrangian by the tape's forward mode applied to its own first
     derivatives (computed once per derivation, then cached)."""
+    if dyn.floating_base:  # (a Newton step in the tangent space: not made)
+        from ..errors import DerivationError
+
+        raise DerivationError(f"{dyn.name}: the Lagrangian's second derivatives (the symplectic integrator's) "
+                              "are not available for a floating base")
     J = jacobians(dyn)
     cache = dyn._expanded
     with _RECORDING:
