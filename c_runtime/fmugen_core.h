@@ -37,6 +37,23 @@
 #define NV FMUGEN_NQ
 #endif
 #define NX (NQ + NV) /* continuous states x = [q, qd] */
+#ifdef FMUGEN_NV
+/* The gain (1/s) of the term that keeps a floating base's quaternion unit in model exchange
+ * (docs/fmu.md, "A floating base"): quat' = 1/2 quat (x) (omega, 0) + K (1 - |quat|^2) quat.
+ * The kinematics alone keep |quat| constant, so the importer's integrator lets it drift by its
+ * local errors; the term vanishes on the unit sphere and pulls the norm back at the rate 2 K
+ * (time constant 50 ms), which bounds the drift near the integrator's tolerance with no event.
+ * K h stays far below 1 for a step h that follows the robot's motion (0.01 at the default
+ * solver.max_step), so the term adds no stiffness. */
+#define FMUGEN_QUATERNION_GAIN 10.0
+#endif
+/* The symplectic integrator needs the exact derivatives and a fixed base (its Newton step is in
+ * q and dq/dt = qd; a floating base's config leaves the item out of solver.integrator). */
+#if FMUGEN_DERIVATIVES && !defined(FMUGEN_NV)
+#define FMUGEN_SYMPLECTIC 1
+#else
+#define FMUGEN_SYMPLECTIC 0
+#endif
 /* Stages of the symplectic integrator's Gauss-Legendre collocation (2: order
  * 4, 3: order 6) and its workspace in doubles: the s n x s n Newton Jacobian
  * and four n x n stage matrices (fmugen_symplectic.c). */
@@ -128,14 +145,19 @@ struct fmugen_callbacks {
 
 #if FMUGEN_DERIVATIVES
 /* The Jacobian blocks at one state, inputs and parameters (fmugen_jacobian.c): every
- * directional or adjoint derivative there is a product with them. */
+ * directional or adjoint derivative there is a product with them. Derivatives in q are in
+ * its NQ entries (a floating base's too: they are the states); row-major. */
 typedef struct {
-    double dqdd_dq[FMUGEN_NQ * FMUGEN_NQ];
-    double dqdd_dqd[FMUGEN_NQ * FMUGEN_NQ];
-    double dqdd_du[FMUGEN_NQ * FMUGEN_NU];
-    double dT_dq[FMUGEN_NQ];
-    double dT_dqd[FMUGEN_NQ];
-    double dU_dq[FMUGEN_NQ];
+    double dqdd_dq[NV * NQ];
+    double dqdd_dqd[NV * NV];
+    double dqdd_du[NV * FMUGEN_NU];
+    double dT_dq[NQ];
+    double dT_dqd[NV];
+    double dU_dq[NQ];
+#ifdef FMUGEN_NV
+    double dqdot_dq[NQ * NQ]; /* der(q) = configuration rate, its stabilising term included */
+    double dqdot_dqd[NQ * NV];
+#endif
 } fmugen_jacobian_blocks;
 
 typedef struct {
@@ -165,8 +187,10 @@ typedef struct {
     double stop_time;
     double h_carry; /* dopri5 step size carried between steps (0: choose) */
     double work[FMUGEN_INTEGRATOR_WORK_SIZE(NX)];
-#if FMUGEN_DERIVATIVES
+#if FMUGEN_SYMPLECTIC
     double symplectic_work[FMUGEN_SYMPLECTIC_WORK_SIZE]; /* scratch of fmugen_symplectic */
+#endif
+#if FMUGEN_DERIVATIVES
     fmugen_jacobian_cache jacobian; /* the last Jacobian blocks, reused while nothing changed */
 #endif
 } fmugen_instance;

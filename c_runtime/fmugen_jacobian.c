@@ -1,9 +1,12 @@
 /* fmugen_jacobian.c - partial derivatives of the FMU's unknowns with respect
  * to its knowns at the instance's current state and inputs, for
  * fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative and
- * fmi3GetAdjointDerivative. Unknowns: der(q[k]) (= qd[k]), der(qd[k])
- * (exact, from the generated forward_dynamics_derivatives), the outputs q, qd
- * (identity) and T, U, E (from the generated energy_derivatives). Knowns: the
+ * fmi3GetAdjointDerivative. Unknowns: der(q[k]) (= qd[k]; a floating base's
+ * from the generated configuration_rate_derivatives and the stabilising term
+ * of fmugen_model.c), der(qd[k]) (exact, from the generated
+ * forward_dynamics_derivatives), the outputs q, qd (identity) and T, U, E
+ * (from the generated energy_derivatives), all in the NQ entries of q (the
+ * states; a floating base's generated C is made so). Knowns: the
  * states q, qd and the inputs (u and the external force components); the
  * parameters are no knowns at run time. Any other value reference is an error
  * with a message. Nothing is allocated: the Jacobian blocks live on the stack.
@@ -64,6 +67,24 @@ static int references_ok(const fmugen_instance *inst, const char *func,
     return 1;
 }
 
+#ifdef FMUGEN_NV
+/* d/dquat of fmugen_model.c's K (1 - |quat|^2) quat, added to the quaternion's rows of
+ * d der(q) / d q: K (1 - |quat|^2) on the diagonal, less 2 K quat_i quat_j. */
+static void add_stabilising_term(const double *q, double *dqdot_dq)
+{
+    const double *quat = q + FMUGEN_QUATERNION;
+    double drift = FMUGEN_QUATERNION_GAIN *
+                   (1.0 - (quat[0] * quat[0] + quat[1] * quat[1] + quat[2] * quat[2] + quat[3] * quat[3]));
+    int i, j;
+    for (i = 0; i < 4; i++) {
+        double *row = dqdot_dq + (FMUGEN_QUATERNION + i) * NQ + FMUGEN_QUATERNION;
+        for (j = 0; j < 4; j++) {
+            row[j] += (i == j ? drift : 0.0) - 2.0 * FMUGEN_QUATERNION_GAIN * quat[i] * quat[j];
+        }
+    }
+}
+#endif
+
 /* The blocks at the instance's states, inputs and parameters: the cached ones if
  * those are the same (bit for bit), else computed and kept. */
 static fmugen_status current_blocks(fmugen_instance *inst, const fmugen_jacobian_blocks **out)
@@ -79,7 +100,7 @@ static fmugen_status current_blocks(fmugen_instance *inst, const fmugen_jacobian
     *out = b;
     if (cache->valid && cache->parameters == inst->parameters_generation &&
         memcmp(cache->x_u, q, NQ * sizeof(double)) == 0 &&
-        memcmp(cache->x_u + NQ, qd, NQ * sizeof(double)) == 0 &&
+        memcmp(cache->x_u + NQ, qd, NV * sizeof(double)) == 0 &&
         memcmp(cache->x_u + NX, u, FMUGEN_NU * sizeof(double)) == 0) {
         return FMUGEN_STATUS_OK;
     }
@@ -95,8 +116,17 @@ static fmugen_status current_blocks(fmugen_instance *inst, const fmugen_jacobian
                          inst->time);
         return ERR;
     }
+#ifdef FMUGEN_NV
+    rc = FMUGEN_CONFIGURATION_RATE_DERIVATIVES(w, q, qd, b->dqdot_dq, b->dqdot_dqd);
+    if (rc != FMUGEN_OK) {
+        fmugen_log_error(inst, ERR, "configuration rate derivatives failed with code %d at t=%.9g", rc,
+                         inst->time);
+        return ERR;
+    }
+    add_stabilising_term(q, b->dqdot_dq);
+#endif
     memcpy(cache->x_u, q, NQ * sizeof(double));
-    memcpy(cache->x_u + NQ, qd, NQ * sizeof(double));
+    memcpy(cache->x_u + NQ, qd, NV * sizeof(double));
     memcpy(cache->x_u + NX, u, FMUGEN_NU * sizeof(double));
     cache->parameters = inst->parameters_generation;
     cache->valid = 1;
@@ -120,7 +150,14 @@ static double entry(const fmugen_jacobian_blocks *b, fmugen_slot unknown, fmugen
         return known.kind == FMUGEN_KIND_STATE && known.index == k ? 1.0 : 0.0;
     }
     if (unknown.kind == FMUGEN_KIND_DERIVATIVE && k < NQ) {
+#ifdef FMUGEN_NV
+        if (ku >= 0) {
+            return 0.0;
+        }
+        return kq >= 0 ? b->dqdot_dq[k * NQ + kq] : b->dqdot_dqd[k * NV + kqd];
+#else
         return kqd == k ? 1.0 : 0.0; /* der(q[k]) = qd[k] */
+#endif
     }
     if (unknown.kind == FMUGEN_KIND_DERIVATIVE) {
         k -= NQ;
@@ -128,7 +165,7 @@ static double entry(const fmugen_jacobian_blocks *b, fmugen_slot unknown, fmugen
             return b->dqdd_dq[k * NQ + kq];
         }
         if (kqd >= 0) {
-            return b->dqdd_dqd[k * NQ + kqd];
+            return b->dqdd_dqd[k * NV + kqd];
         }
         return b->dqdd_du[k * FMUGEN_NU + ku];
     }

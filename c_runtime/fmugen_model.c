@@ -122,15 +122,6 @@ fmugen_status fmugen_compute_outputs(fmugen_instance *inst)
 }
 
 #ifdef FMUGEN_NV
-/* The gain (1/s) of the term that keeps a floating base's quaternion unit in model exchange
- * (docs/fmu.md, "A floating base"): quat' = 1/2 quat (x) (omega, 0) + K (1 - |quat|^2) quat.
- * The kinematics alone keep |quat| constant, so the importer's integrator lets it drift by its
- * local errors; the term vanishes on the unit sphere and pulls the norm back at the rate 2 K
- * (time constant 50 ms), which bounds the drift near the integrator's tolerance with no event.
- * K h stays far below 1 for a step h that follows the robot's motion (0.01 at the default
- * solver.max_step), so the term adds no stiffness. */
-#define FMUGEN_QUATERNION_GAIN 10.0
-
 static double quaternion_norm2(const double *x)
 {
     const double *quat = x + FMUGEN_QUATERNION;
@@ -139,7 +130,7 @@ static double quaternion_norm2(const double *x)
 #endif
 
 /* dq/dt of x = [q, qd] into qdot[NQ]: qd on a fixed base; a floating base's from the generated
- * quaternion kinematics with the stabilising term above. */
+ * quaternion kinematics with the stabilising term (FMUGEN_QUATERNION_GAIN, fmugen_core.h). */
 static int configuration_rate(const fmugen_instance *inst, const double *x, double *qdot)
 {
 #ifdef FMUGEN_NV

@@ -24,11 +24,10 @@ FMUGEN_CHECK(qd_follows_q, FMUGEN_SLOT_QD == FMUGEN_SLOT_Q + FMUGEN_NQ);
 /* the inputs: NV generalized forces, then the external force components (FMUGEN_NU in all) */
 FMUGEN_CHECK(nu_covers_u, FMUGEN_NU >= NV);
 #ifdef FMUGEN_NV
-/* a floating base: 7 + n entries of q, 6 + n of qd, the quaternion inside q; no exact
- * derivatives yet (they and the symplectic integrator read qd as dq/dt) */
+/* a floating base: 7 + n entries of q, 6 + n of qd, the quaternion inside q (no symplectic
+ * integrator: FMUGEN_SYMPLECTIC) */
 FMUGEN_CHECK(floating_sizes, FMUGEN_NQ == FMUGEN_NV + 1 && FMUGEN_QUATERNION >= 0 &&
                                  FMUGEN_QUATERNION + 4 <= FMUGEN_NQ);
-FMUGEN_CHECK(floating_without_derivatives, !FMUGEN_DERIVATIVES);
 #endif
 /* the non-Real variables come after the Reals */
 FMUGEN_CHECK(integrator_after_reals, FMUGEN_VR_INTEGRATOR >= FMUGEN_NREAL);

@@ -181,7 +181,7 @@ fmugen_status fmugen_do_step(fmugen_instance *inst, const char *func, double t, 
     } else if (inst->integrator == FMUGEN_INTEGRATOR_RK4) {
         rc = fmugen_rk4(fmugen_rhs, inst, NX, 0.0, t1 - t0, x, inst->r[FMUGEN_SLOT_MAX_STEP],
                         FMUGEN_MAX_STEPS_PER_CALL, inst->work, &st);
-#if FMUGEN_DERIVATIVES
+#if FMUGEN_SYMPLECTIC
     } else if (inst->integrator == FMUGEN_INTEGRATOR_SYMPLECTIC) {
         rc = fmugen_symplectic(inst, 0.0, t1 - t0, x, inst->r[FMUGEN_SLOT_MAX_STEP],
                                FMUGEN_MAX_STEPS_PER_CALL, inst->symplectic_work, &st);

@@ -40,14 +40,15 @@
  * the instance's symplectic workspace (FMUGEN_SYMPLECTIC_WORK_SIZE doubles,
  * allocated with the instance), so the stack holds only O(s n) doubles for
  * any model size. Without the generated derivative functions
- * (FMUGEN_DERIVATIVES 0) the file is empty: the Enumeration leaves the
- * integrator out. Interface in fmugen_core.h. */
+ * (FMUGEN_DERIVATIVES 0) or on a floating base (FMUGEN_SYMPLECTIC 0) the file
+ * is empty: the Enumeration leaves the integrator out. Interface in
+ * fmugen_core.h. */
 #include <math.h>
 #include <string.h>
 
 #include "fmugen_core.h"
 
-#if FMUGEN_DERIVATIVES
+#if FMUGEN_SYMPLECTIC
 
 #define FMUGEN_NEWTON_MAX_ITER 50
 #define FMUGEN_NEWTON_RTOL 1e-12
@@ -393,4 +394,4 @@ int fmugen_symplectic(const fmugen_instance *inst, double t0, double t1, double 
     return FMUGEN_INTEG_OK;
 }
 
-#endif /* FMUGEN_DERIVATIVES */
+#endif /* FMUGEN_SYMPLECTIC */

@@ -201,6 +201,12 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
 
         rate = configuration_rate(dyn.q, dyn.qd)
         outputs += [("configuration_rate", f"qdot[{k}]", rate[k]) for k in range(dyn.nq)]
+        if wanted("configuration_rate_derivatives"):  # (the FMU's directional derivatives of der(q))
+            nq = dyn.nq
+            outputs += [("configuration_rate_derivatives", f"dqdot_dq[{k * nq + j}]", sp.diff(rate[k], x))
+                        for k in range(nq) for j, x in enumerate(dyn.q)]
+            outputs += [("configuration_rate_derivatives", f"dqdot_dqd[{k * n + j}]", sp.diff(rate[k], x))
+                        for k in range(nq) for j, x in enumerate(dyn.qd)]
 
     fext_slots = {w: f"fext[{j}]" for j, w in enumerate(dyn.inputs)}
     allowed = set(slots) | set(prog.qdd)
@@ -238,7 +244,10 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
          ("T", "U")),
         *((("configuration_rate", "derivative of the configuration along the velocity: qdot (NQ) = (R(quat) v_b, "
             "1/2 quat (x) (omega_b, 0), joint velocities), the quaternion x y z w (not normalised here)",
-            ("p", "q", "qd", "qdot"), ("qdot",)),) if dyn.floating_base else ()),
+            ("p", "q", "qd", "qdot"), ("qdot",)),
+           ("configuration_rate_derivatives", "the Jacobians of configuration_rate in the entries of q (NQ x NQ) and in qd"
+            " (NQ x NV), row-major", ("p", "q", "qd", "dqdot_dq", "dqdot_dqd"), ("dqdot_dq", "dqdot_dqd"))
+           ) if dyn.floating_base else ()),
     ]
     functions = []
     for fn, doc, args, outs in specs:

@@ -74,8 +74,8 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivat
         quaternion=QUATERNION,
         slots=list(slots(table).items()),
         derivatives=derivatives,
-        integrators=[i._asdict() for i in integrators(derivatives)],
-        left_out=left_out(derivatives),
+        integrators=[i._asdict() for i in integrators(derivatives, dyn.floating_base)],
+        left_out=left_out(derivatives, dyn.floating_base),
         solver_ranges=[(key.upper(), _number(lo), _number(hi)) for key, (lo, hi) in SOLVER_RANGES.items()],
         default_integrator=INTEGRATORS[0].value,
         integrator_settable=settable(integrator),
@@ -87,12 +87,14 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivat
     )
 
 
-def left_out(derivatives: bool) -> str:
+def left_out(derivatives: bool, floating_base: bool = False) -> str:
     """What a refused ``solver.integrator`` message adds about the integrators an FMU without
-    exact derivatives leaves out (empty with them)."""
-    missing = [f"{i.value} ({i.name})" for i in INTEGRATORS if i not in integrators(derivatives)]
+    exact derivatives, or of a floating base, leaves out (empty with them, on a fixed base)."""
+    missing = [f"{i.value} ({i.name})" for i in INTEGRATORS if i not in integrators(derivatives, floating_base)]
     if not missing:
         return ""
+    if floating_base:
+        return f"; {', '.join(missing)} is not available for a floating base"
     return (f"; {', '.join(missing)} needs the exact derivatives this FMU was built without "
             "(rebuild with --derivatives)")
 
@@ -207,7 +209,7 @@ def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, sou
         float64_types=_float64_types(table) if fmi_version == 3 else [],
         model_exchange=capability_attributes(fmi_version, "ModelExchange", derivatives),
         co_simulation=capability_attributes(fmi_version, "CoSimulation", derivatives),
-        integrators=[i._asdict() for i in integrators(derivatives)],
+        integrators=[i._asdict() for i in integrators(derivatives, dyn.floating_base)],
         log_categories=[dict(name=n, description=d) for n, _, d in LOG_CATEGORIES],
         variables=variables,
         experiment=default_experiment(dyn),

@@ -37,19 +37,27 @@ DERIVATIVES_MAX_COORDINATES = 12
 FMU_FUNCTIONS = ("forward_dynamics", "energy")
 FMU_DERIVATIVE_FUNCTIONS = ("mass_matrix", "forward_dynamics_derivatives", "energy_derivatives",
                             "lagrangian_derivatives")
-#: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics).
+#: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics)
+#: and, with exact derivatives, its Jacobians; its FMU has no symplectic integrator (whose Newton
+#: step is in q and dq/dt = qd), hence neither M nor the second derivatives.
 FMU_FLOATING_FUNCTIONS = ("configuration_rate",)
+FMU_FLOATING_DERIVATIVE_FUNCTIONS = ("forward_dynamics_derivatives", "energy_derivatives",
+                                     "configuration_rate_derivatives")
 
 
 def fmu_code(derivatives: bool = True, floating_base: bool = False) -> CConfig:
     """The generated C an FMU carries: the forward dynamics and the energy and, with
     ``derivatives``, their derivatives (directional derivatives, the symplectic integrator's
     Newton step with M and the second derivatives), with a ``floating_base`` the configuration's
-    rate; nothing the runtime does not call (M, S, g, ID, kinematics and the regressors are the C
-    library's, ``fmugen c``)."""
+    rate (and its Jacobians; the derivatives are in the NQ entries of q, the FMU's states); nothing
+    the runtime does not call (M, S, g, ID, kinematics and the regressors are the C library's,
+    ``fmugen c``)."""
+    if floating_base:
+        return CConfig(regressor=False, derivatives=derivatives, configuration_derivatives=True,
+                       functions=FMU_FUNCTIONS + FMU_FLOATING_FUNCTIONS
+                       + (FMU_FLOATING_DERIVATIVE_FUNCTIONS if derivatives else ()))
     return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives,
-                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ())
-                   + (FMU_FLOATING_FUNCTIONS if floating_base else ()))
+                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ()))
 
 
 #: The generated C of an FMU with exact derivatives.
@@ -59,13 +67,7 @@ FMU_CODE = fmu_code(True)
 def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
     """Whether an FMU of ``dyn`` includes exact derivatives: ``derivatives`` if given, else
     whether the model has at most :data:`DERIVATIVES_MAX_COORDINATES` coordinates. Leaving them
-    out by default is said in a :class:`~fmugen.errors.FmugenNote`. A floating base has none
-    yet: its FMU is built without them, and ``derivatives=True`` is a :class:`BuildError`."""
-    if dyn.floating_base:  # (no derivatives in the tangent space yet: derive/free_flyer.py)
-        if derivatives:
-            raise BuildError(f"{dyn.name}: exact derivatives of a floating base are not available yet; "
-                             "build without --derivatives")
-        return False
+    out by default is said in a :class:`~fmugen.errors.FmugenNote`."""
     if derivatives is not None:
         return bool(derivatives)
     if dyn.dof <= DERIVATIVES_MAX_COORDINATES:

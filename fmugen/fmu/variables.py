@@ -48,10 +48,11 @@ INTEGRATORS = (
 )
 
 
-def integrators(derivatives: bool = True) -> tuple[Integrator, ...]:
+def integrators(derivatives: bool = True, floating_base: bool = False) -> tuple[Integrator, ...]:
     """The items of :data:`INTEGRATORS` an FMU with (``derivatives``) or without exact
-    derivatives offers: without them, those that need them are left out."""
-    return tuple(i for i in INTEGRATORS if derivatives or not i.derivatives)
+    derivatives offers: without them, those that need them are left out; a floating base's
+    leaves them out either way (the symplectic integrator's Newton step is in q and dq/dt = qd)."""
+    return tuple(i for i in INTEGRATORS if (derivatives and not floating_base) or not i.derivatives)
 
 
 #: Log categories of fmi2SetDebugLogging and <LogCategories> (name, kind, description). The

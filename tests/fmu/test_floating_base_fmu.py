@@ -11,7 +11,6 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,6 @@ import pytest
 import fmugen
 from fmi_helpers import unit_of
 from conftest import ROOT, pin
-from fmugen.errors import BuildError
 
 #: The module builds the quadruped's FMUs once (most of its time): the full run only.
 pytestmark = pytest.mark.slow
@@ -93,7 +91,8 @@ def test_valid_and_laid_out_as_pinocchio(fmus, pinocchio_model, version):
     assert unit_of(var["der(q[4])"]) == "1/s" and unit_of(var["der(qd[1])"]) == "m/s2"
     derivatives = [d.variable.name for d in md.derivatives]
     assert derivatives == [f"der(q[{k}])" for k in range(1, pm.nq + 1)] + [f"der(qd[{k}])" for k in range(1, pm.nv + 1)]
-    # no exact derivatives yet: dopri5 and rk4 only
+    # built without exact derivatives by default (19 coordinates: fmu/package.py's size rule;
+    # test_floating_base_directional.py builds them): dopri5 and rk4 only
     assert not md.modelExchange.providesDirectionalDerivative
     integrator = next(t for t in md.typeDefinitions if t.name == "Integrator")
     assert [i.name for i in integrator.items] == ["dopri5", "rk4"]
@@ -209,23 +208,6 @@ def test_driven_trajectory_against_scipy(fmus, pinocchio_model, version):
     assert np.max(np.abs(X - ref.y.T) / scale) <= 1e-8
     _, Q_free, V_free = simulate(fmus[version], pm, q0, v0, stop=0.5, interval=0.01)
     assert np.max(np.abs(np.column_stack([Q_free, V_free]) - X)) > 1e-2
-
-
-def test_exact_derivatives_refused(model, tmp_path):
-    with pytest.raises(BuildError, match="exact derivatives of a floating base are not available yet"):
-        fmugen.build_fmu(model, tmp_path / "x.fmu", derivatives=True)
-    assert not (tmp_path / "x.fmu").exists()
-
-
-@pytest.mark.slow
-def test_cli_refuses_derivatives_in_one_line(tmp_path):
-    out = tmp_path / "x.fmu"
-    r = subprocess.run([sys.executable, "-m", "fmugen", "build", str(URDF), "--floating-base", "--derivatives",
-                        "-o", str(out)], capture_output=True, text=True)
-    assert r.returncode != 0
-    assert r.stderr.count("\n") == 1 and r.stderr.startswith("fmugen: error: ")
-    assert "floating base" in r.stderr and "derivatives" in r.stderr
-    assert not out.exists()
 
 
 @pytest.mark.slow
