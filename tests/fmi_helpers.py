@@ -1,6 +1,7 @@
 """Drive an FMU of either FMI version through FMPy's low-level FMU2Slave / FMU3Slave, with a
 logger that records messages and one set of method names for both versions; the standard's
-function names; an FMU's C sources, as the package packed them."""
+function names; an FMU's C sources, as the package packed them; a model-exchange instance in
+continuous-time mode and its Jacobian by directional derivatives and by central differences."""
 from __future__ import annotations
 
 import zipfile
@@ -9,8 +10,8 @@ from pathlib import Path
 
 import numpy as np
 from fmpy import extract, read_model_description
-from fmpy.fmi2 import FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
-from fmpy.fmi3 import FMU3Slave
+from fmpy.fmi2 import FMU2Model, FMU2Slave, defaultCallbacks, fmi2CallbackFunctions, fmi2CallbackLoggerTYPE
+from fmpy.fmi3 import FMU3Model, FMU3Slave
 
 #: Functions of model exchange only (FMI 2.0 section 3.2, FMI 3.0 section 3.2): the export
 #: checks once left them out. A sample of each; :func:`standard_functions` has them all.
@@ -170,3 +171,110 @@ def unit_of(variable) -> str | None:
     where fmugen gives units through a Float64Type)."""
     declared = getattr(variable, "declaredType", None)
     return variable.unit or (declared.unit if declared is not None else None)
+
+
+class ModelExchange:
+    """One model-exchange instance in continuous-time mode, either FMI version."""
+
+    def __init__(self, path, start: dict[str, float]) -> None:
+        self.md = read_model_description(str(path))
+        self.version = 3 if self.md.fmiVersion.startswith("3") else 2
+        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
+        self.n = sum(1 for v in self.md.modelVariables if v.name.startswith("q["))
+        self.messages: list[str] = []
+        common = dict(guid=self.md.guid, unzipDirectory=extract(str(path)),
+                      modelIdentifier=self.md.modelExchange.modelIdentifier, instanceName="me")
+        if self.version == 2:
+            self.fmu = FMU2Model(**common)
+            self.fmu.instantiate()
+            self.fmu.setupExperiment(startTime=0.0)
+            self.set(start)
+            self.fmu.enterInitializationMode()
+            self.fmu.exitInitializationMode()
+            self.fmu.newDiscreteStates()
+        else:
+            def log_message(env: c_void_p, status: int, category: bytes, message: bytes) -> None:
+                self.messages.append(message.decode())
+
+            self.fmu = FMU3Model(**common)
+            self.fmu.instantiate(logMessage=log_message)
+            self.set(start)
+            self.fmu.enterInitializationMode(startTime=0.0)
+            self.fmu.exitInitializationMode()
+            self.fmu.updateDiscreteStates()
+        self.fmu.enterContinuousTimeMode()
+
+    def set(self, values: dict[str, float]) -> None:
+        vrs, numbers = [self.vr[k] for k in values], [float(v) for v in values.values()]
+        (self.fmu.setReal if self.version == 2 else self.fmu.setFloat64)(vrs, numbers)
+
+    def get(self, names: list[str]) -> np.ndarray:
+        vrs = [self.vr[k] for k in names]
+        return np.array((self.fmu.getReal if self.version == 2 else self.fmu.getFloat64)(vrs))
+
+    def set_x(self, x: np.ndarray) -> None:
+        from ctypes import c_double
+        self.fmu.setContinuousStates((c_double * len(x))(*x), len(x))
+
+    def directional(self, unknowns: list[str], knowns: list[str], seed) -> np.ndarray:
+        u, k = [self.vr[n] for n in unknowns], [self.vr[n] for n in knowns]
+        return np.array(self.fmu.getDirectionalDerivative(u, k, list(map(float, seed))))
+
+    def adjoint(self, unknowns: list[str], knowns: list[str], seed) -> np.ndarray:
+        u, k = [self.vr[n] for n in unknowns], [self.vr[n] for n in knowns]
+        return np.array(self.fmu.getAdjointDerivative(u, k, list(map(float, seed)), nSensitivity=len(k)))
+
+    def free(self) -> None:
+        self.fmu.terminate()
+        self.fmu.freeInstance()
+
+
+def derivative_flags(path, interface: str, fmi_version: int) -> bool:
+    """The capability flags in modelDescription.xml (FMPy does not read FMI 3's)."""
+    import xml.etree.ElementTree as ET
+    import zipfile
+
+    with zipfile.ZipFile(path) as z:
+        element = ET.fromstring(z.read("modelDescription.xml")).find(interface)
+    names = (["providesDirectionalDerivative"] if fmi_version == 2
+             else ["providesDirectionalDerivatives", "providesAdjointDerivatives"])
+    return all(element.get(n) == "true" for n in names)
+
+
+def fmu_names(md) -> tuple[list[str], list[str], list[str]]:
+    names = [v.name for v in md.modelVariables]
+    states = [n for n in names if n.startswith(("q[", "qd["))]
+    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
+    unknowns = [n for n in names if n.startswith("der(")] + states + ["T", "U", "E"]
+    return states, inputs, unknowns
+
+
+def directional_jacobian(me: ModelExchange, unknowns, knowns) -> np.ndarray:
+    return np.column_stack([me.directional(unknowns, knowns, np.eye(len(knowns))[j]) for j in range(len(knowns))])
+
+
+def central_differences(me: ModelExchange, states: list[str], inputs: list[str], unknowns: list[str],
+                        x0: np.ndarray, u0: dict[str, float], h: float) -> np.ndarray:
+    """d unknowns / d (states, inputs) by central differences of the FMU's own values (the
+    states set with setContinuousStates, the inputs with setReal); the instance left at (x0, u0)."""
+    def values(x, u):
+        me.set_x(x)
+        me.set(u)
+        return me.get(unknowns)
+
+    columns = []
+    for j, k in enumerate(states + inputs):
+        x, u = x0.copy(), dict(u0)
+        if j < len(states):
+            x[j] += h
+            plus = values(x, u)
+            x[j] -= 2 * h
+            minus = values(x, u)
+        else:
+            u[k] += h
+            plus = values(x, u)
+            u[k] -= 2 * h
+            minus = values(x, u)
+        columns.append((plus - minus) / (2 * h))
+    values(x0, u0)
+    return np.column_stack(columns)

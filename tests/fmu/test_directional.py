@@ -5,95 +5,16 @@ Derivatives and of the outputs, the adjoint against the transposed directional d
 and bad value references refused with a message."""
 from __future__ import annotations
 
-from ctypes import c_void_p
-
 import numpy as np
 import pytest
-from fmpy import extract, read_model_description
+from fmpy import read_model_description
 from fmpy.fmi1 import FMICallException
-from fmpy.fmi2 import FMU2Model
-from fmpy.fmi3 import FMU3Model
 
 from conftest import quick_first
-from fmi_helpers import Instance
+from fmi_helpers import (Instance, ModelExchange, central_differences, derivative_flags, directional_jacobian,
+                         fmu_names)
 
 H = 1e-6
-
-
-class ModelExchange:
-    """One model-exchange instance in continuous-time mode, either FMI version."""
-
-    def __init__(self, path, start: dict[str, float]) -> None:
-        self.md = read_model_description(str(path))
-        self.version = 3 if self.md.fmiVersion.startswith("3") else 2
-        self.vr = {v.name: v.valueReference for v in self.md.modelVariables}
-        self.n = sum(1 for v in self.md.modelVariables if v.name.startswith("q["))
-        self.messages: list[str] = []
-        common = dict(guid=self.md.guid, unzipDirectory=extract(str(path)),
-                      modelIdentifier=self.md.modelExchange.modelIdentifier, instanceName="me")
-        if self.version == 2:
-            self.fmu = FMU2Model(**common)
-            self.fmu.instantiate()
-            self.fmu.setupExperiment(startTime=0.0)
-            self.set(start)
-            self.fmu.enterInitializationMode()
-            self.fmu.exitInitializationMode()
-            self.fmu.newDiscreteStates()
-        else:
-            def log_message(env: c_void_p, status: int, category: bytes, message: bytes) -> None:
-                self.messages.append(message.decode())
-
-            self.fmu = FMU3Model(**common)
-            self.fmu.instantiate(logMessage=log_message)
-            self.set(start)
-            self.fmu.enterInitializationMode(startTime=0.0)
-            self.fmu.exitInitializationMode()
-            self.fmu.updateDiscreteStates()
-        self.fmu.enterContinuousTimeMode()
-
-    def set(self, values: dict[str, float]) -> None:
-        vrs, numbers = [self.vr[k] for k in values], [float(v) for v in values.values()]
-        (self.fmu.setReal if self.version == 2 else self.fmu.setFloat64)(vrs, numbers)
-
-    def get(self, names: list[str]) -> np.ndarray:
-        vrs = [self.vr[k] for k in names]
-        return np.array((self.fmu.getReal if self.version == 2 else self.fmu.getFloat64)(vrs))
-
-    def set_x(self, x: np.ndarray) -> None:
-        from ctypes import c_double
-        self.fmu.setContinuousStates((c_double * len(x))(*x), len(x))
-
-    def directional(self, unknowns: list[str], knowns: list[str], seed) -> np.ndarray:
-        u, k = [self.vr[n] for n in unknowns], [self.vr[n] for n in knowns]
-        return np.array(self.fmu.getDirectionalDerivative(u, k, list(map(float, seed))))
-
-    def adjoint(self, unknowns: list[str], knowns: list[str], seed) -> np.ndarray:
-        u, k = [self.vr[n] for n in unknowns], [self.vr[n] for n in knowns]
-        return np.array(self.fmu.getAdjointDerivative(u, k, list(map(float, seed)), nSensitivity=len(k)))
-
-    def free(self) -> None:
-        self.fmu.terminate()
-        self.fmu.freeInstance()
-
-
-def _flags(path, interface: str, fmi_version: int) -> bool:
-    """The capability flags in modelDescription.xml (FMPy does not read FMI 3's)."""
-    import xml.etree.ElementTree as ET
-    import zipfile
-
-    with zipfile.ZipFile(path) as z:
-        element = ET.fromstring(z.read("modelDescription.xml")).find(interface)
-    names = (["providesDirectionalDerivative"] if fmi_version == 2
-             else ["providesDirectionalDerivatives", "providesAdjointDerivatives"])
-    return all(element.get(n) == "true" for n in names)
-
-
-def _names(md) -> tuple[list[str], list[str], list[str]]:
-    names = [v.name for v in md.modelVariables]
-    states = [n for n in names if n.startswith(("q[", "qd["))]
-    inputs = [v.name for v in md.modelVariables if v.causality == "input"]
-    unknowns = [n for n in names if n.startswith("der(")] + states + ["T", "U", "E"]
-    return states, inputs, unknowns
 
 
 def _start(n: int) -> dict[str, float]:
@@ -102,46 +23,23 @@ def _start(n: int) -> dict[str, float]:
             **{f"qd[{k}]": float(v) for k, v in enumerate(rng.uniform(-1, 1, n), 1)}}
 
 
-def _jacobian(me: ModelExchange, unknowns, knowns) -> np.ndarray:
-    return np.column_stack([me.directional(unknowns, knowns, np.eye(len(knowns))[j]) for j in range(len(knowns))])
-
-
 @pytest.mark.parametrize("name", quick_first(2, "pendulum", "pr_robot", "double_pendulum", "cartpole"))
 def test_model_exchange_directional_derivatives_equal_central_differences(name, fmu, fmi_version):
     path = fmu(name, fmi_version)
     md = read_model_description(str(path))
-    assert _flags(path, "ModelExchange", fmi_version)
+    assert derivative_flags(path, "ModelExchange", fmi_version)
     n = sum(1 for v in md.modelVariables if v.name.startswith("q["))
     me = ModelExchange(path, _start(n))
     try:
-        states, inputs, unknowns = _names(md)
+        states, inputs, unknowns = fmu_names(md)
         rng = np.random.default_rng(5)
         u0 = {k: float(v) for k, v in zip(inputs, rng.uniform(-1, 1, len(inputs)))}
         me.set(u0)
         x0 = me.get(states)
         knowns = states + inputs
-        J = _jacobian(me, unknowns, knowns)
+        J = directional_jacobian(me, unknowns, knowns)
 
-        def values(x, u):
-            me.set_x(x)
-            me.set(u)
-            return me.get(unknowns)
-
-        ref = np.zeros_like(J)
-        for j, k in enumerate(knowns):
-            x, u = x0.copy(), dict(u0)
-            if j < len(states):
-                x[j] += H
-                plus = values(x, u)
-                x[j] -= 2 * H
-                minus = values(x, u)
-            else:
-                u[k] += H
-                plus = values(x, u)
-                u[k] -= 2 * H
-                minus = values(x, u)
-            ref[:, j] = (plus - minus) / (2 * H)
-        values(x0, u0)
+        ref = central_differences(me, states, inputs, unknowns, x0, u0, H)
         assert np.max(np.abs(J - ref)) <= 1e-6 * max(1.0, float(np.max(np.abs(ref))))
         # an arbitrary seed is the Jacobian times it; the adjoint is the transpose
         seed = rng.uniform(-1, 1, len(knowns))
@@ -161,8 +59,8 @@ def test_co_simulation_directional_derivatives(fmu, fmi_version):
     inputs (settable between steps) of der(qd), read with fmi2GetReal."""
     path = fmu("pr_robot", fmi_version)
     md = read_model_description(str(path))
-    assert _flags(path, "CoSimulation", fmi_version)
-    states, inputs, unknowns = _names(md)
+    assert derivative_flags(path, "CoSimulation", fmi_version)
+    states, inputs, unknowns = fmu_names(md)
     inst = Instance(path)
     me = None
     try:
@@ -195,7 +93,7 @@ def test_co_simulation_directional_derivatives(fmu, fmi_version):
 def test_bad_references_are_refused_with_a_message(fmu, fmi_version):
     path = fmu("pendulum", fmi_version)
     md = read_model_description(str(path))
-    states, inputs, unknowns = _names(md)
+    states, inputs, unknowns = fmu_names(md)
     parameter = next(v.name for v in md.modelVariables if v.causality == "parameter" and v.type in ("Real", "Float64"))
     inst = Instance(path)
     try:
@@ -228,7 +126,7 @@ def test_the_jacobian_follows_the_state_the_inputs_and_the_parameters(fmu, fmi_v
     new parameter value the derivatives are those of a fresh instance there, not the kept ones."""
     path = fmu("double_pendulum", fmi_version)
     md = read_model_description(str(path))
-    states, inputs, unknowns = _names(md)
+    states, inputs, unknowns = fmu_names(md)
     knowns = states + inputs
     inst = Instance(path)
 
@@ -239,7 +137,7 @@ def test_the_jacobian_follows_the_state_the_inputs_and_the_parameters(fmu, fmi_v
                                for j in range(len(knowns))])
         me = ModelExchange(path, values)
         try:
-            assert np.allclose(got, _jacobian(me, unknowns, knowns), rtol=1e-12, atol=1e-12)
+            assert np.allclose(got, directional_jacobian(me, unknowns, knowns), rtol=1e-12, atol=1e-12)
         finally:
             me.free()
         return got
@@ -261,12 +159,12 @@ def test_the_jacobian_follows_the_state_the_inputs_and_the_parameters(fmu, fmi_v
     # model exchange: a new q alone (qd kept), then a new qd alone
     me = ModelExchange(path, {"q[1]": 0.4, "q[2]": -0.3, "qd[1]": 0.2})
     try:
-        _jacobian(me, unknowns, knowns)
+        directional_jacobian(me, unknowns, knowns)
         for x in ([0.9, -0.3, 0.2, 0.0], [0.9, -0.3, -1.1, 0.5]):
             me.set_x(np.array(x))
             fresh = ModelExchange(path, dict(zip(states, x)))
             try:
-                assert np.allclose(_jacobian(me, unknowns, knowns), _jacobian(fresh, unknowns, knowns),
+                assert np.allclose(directional_jacobian(me, unknowns, knowns), directional_jacobian(fresh, unknowns, knowns),
                                    rtol=1e-12, atol=1e-12)
             finally:
                 fresh.free()

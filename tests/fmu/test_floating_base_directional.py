@@ -16,7 +16,7 @@ from fmpy.validation import validate_fmu
 
 import fmugen
 from conftest import pin, rel
-from test_directional import H, ModelExchange, _flags, _jacobian, _names
+from fmi_helpers import ModelExchange, central_differences, derivative_flags, directional_jacobian, fmu_names
 
 #: The module builds the quadruped's FMUs with derivatives: the full run only.
 pytestmark = pytest.mark.slow
@@ -44,7 +44,7 @@ def _state(pm, scale: float) -> dict[str, float]:
 @pytest.mark.parametrize("version", [2, 3])
 def test_valid_with_directional_derivatives_and_no_symplectic_integrator(fmus, version):
     assert validate_fmu(str(fmus[version])) == []
-    assert _flags(fmus[version], "ModelExchange", version) and _flags(fmus[version], "CoSimulation", version)
+    assert derivative_flags(fmus[version], "ModelExchange", version) and derivative_flags(fmus[version], "CoSimulation", version)
     md = read_model_description(str(fmus[version]))
     integrator = next(t for t in md.typeDefinitions if t.name == "Integrator")
     assert [i.name for i in integrator.items] == ["dopri5", "rk4"]
@@ -58,35 +58,15 @@ def test_jacobian_equals_central_differences_of_the_fmu(fmus, version, scale):
     md = read_model_description(str(path))
     me = ModelExchange(path, _state(pm, scale))
     try:
-        states, inputs, unknowns = _names(md)
+        states, inputs, unknowns = fmu_names(md)
         assert len(states) == pm.nq + pm.nv
         rng = np.random.default_rng(5)
         u0 = {k: float(v) for k, v in zip(inputs, rng.uniform(-1, 1, len(inputs)))}
         me.set(u0)
         x0 = me.get(states)
         knowns = states + inputs
-        J = _jacobian(me, unknowns, knowns)
-
-        def values(x, u):
-            me.set_x(x)
-            me.set(u)
-            return me.get(unknowns)
-
-        ref = np.zeros_like(J)
-        for j, k in enumerate(knowns):
-            x, u = x0.copy(), dict(u0)
-            if j < len(states):
-                x[j] += H
-                plus = values(x, u)
-                x[j] -= 2 * H
-                minus = values(x, u)
-            else:
-                u[k] += H
-                plus = values(x, u)
-                u[k] -= 2 * H
-                minus = values(x, u)
-            ref[:, j] = (plus - minus) / (2 * H)
-        values(x0, u0)
+        J = directional_jacobian(me, unknowns, knowns)
+        ref = central_differences(me, states, inputs, unknowns, x0, u0, 1e-6)
         assert rel(J, ref) <= 1e-6
         if version == 3:
             w = rng.uniform(-1, 1, len(unknowns))
