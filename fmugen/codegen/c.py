@@ -16,6 +16,7 @@ from ..files import write_files
 from ..model.names import c_stem
 from ..resources import render, runtime_dir
 from .config import CConfig, ForwardDynamics, Precision
+from .contact import contact_functions
 from .derivatives import derivative_functions
 from .functions import Function, argument_slots, declarations
 from .functions import functions as c_functions
@@ -80,7 +81,9 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # a floating base has no regressor yet (its derivatives are in the tangent space: derive/derivatives.py)
+    # a floating base has no regressor yet (its derivatives are in the tangent space:
+    # derive/derivatives.py); the derivatives have no contact terms yet (derive/contact.py), so a
+    # model with contacts has none
     regressor = config.regressor and not dyn.floating_base
 
     def asked(group: tuple[str, ...]) -> bool:  # a group not asked for is not generated at all
@@ -88,8 +91,9 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
 
     functions = (c_functions(dyn, config, prepared)
                  + (derivative_functions(dyn, config, prepared)
-                    if config.derivatives and asked(DERIVATIVE_FUNCTIONS) else [])
+                    if config.derivatives and not dyn.model.contacts and asked(DERIVATIVE_FUNCTIONS) else [])
                  + kinematics_functions(dyn, config, prepared)
+                 + contact_functions(dyn, config, prepared)
                  + (regressor_functions(dyn, config, prepared)
                     if regressor and asked(REGRESSOR_FUNCTIONS) else []))
     if config.functions:

@@ -207,6 +207,8 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
                         for k in range(nq) for j, x in enumerate(dyn.q)]
             outputs += [("configuration_rate_derivatives", f"dqdot_dqd[{k * n + j}]", sp.diff(rate[k], x))
                         for k in range(nq) for j, x in enumerate(dyn.qd)]
+        outputs += [("center_of_mass", f"com[{k}]", out["com"][k]) for k in range(3)]
+        outputs += [("centroidal_momentum", f"h[{k}]", out["momentum"][k]) for k in range(6)]
 
     fext_slots = {w: f"fext[{j}]" for j, w in enumerate(dyn.inputs)}
     allowed = set(slots) | set(prog.qdd)
@@ -246,8 +248,12 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
             "1/2 quat (x) (omega_b, 0), joint velocities), the quaternion x y z w (not normalised here)",
             ("p", "q", "qd", "qdot"), ("qdot",)),
            ("configuration_rate_derivatives", "the Jacobians of configuration_rate in the entries of q (NQ x NQ) and in qd"
-            " (NQ x NV), row-major", ("p", "q", "qd", "dqdot_dq", "dqdot_dqd"), ("dqdot_dq", "dqdot_dqd"))
-           ) if dyn.floating_base else ()),
+            " (NQ x NV), row-major", ("p", "q", "qd", "dqdot_dq", "dqdot_dqd"), ("dqdot_dq", "dqdot_dqd")),
+           ("center_of_mass", "centre of mass of the whole robot in the world frame, com[3] (m)", ("p", "q", "com"),
+            ("com",)),
+           ("centroidal_momentum", "centroidal momentum h[6], world axes: the linear momentum (kg.m/s), then the "
+            "angular momentum about the centre of mass (kg.m2/s), as Pinocchio's computeCentroidalMomentum",
+            ("p", "q", "qd", "h"), ("h",))) if dyn.floating_base else ()),
     ]
     functions = []
     for fn, doc, args, outs in specs:
