@@ -28,6 +28,7 @@ BENCHMARKS = (
     ("derivatives", "derivatives.py"),
     ("fmu", "fmu.py"),
     ("library", "library.py"),
+    ("contact", "contact.py"),
     ("embedded", "embedded.py"),
     ("corpus", "corpus.py"),
     ("importer_jacobian", "importer_jacobian.py"),

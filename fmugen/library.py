@@ -385,8 +385,7 @@ class _Builder:
         self.dyn, self.directory, self.config = dyn, directory, config
 
     def shared_object(self, fn: str) -> Path:
-        """The shared object of ``fn``: the one in the folder for the same generated C, else
-        generated and compiled now."""
+        """The shared object of ``fn``: the folder's for the same C, else compiled now."""
         code, files = c_files(self.dyn, replace(self.config, functions=(fn,)))
         digest = hashlib.sha256("".join(k + files[k] for k in sorted(files)).encode()).hexdigest()[:12]
         folder = self.directory / f"{fn}-{digest}"
@@ -403,30 +402,11 @@ class _Builder:
 
 def compile_library(dyn: Dynamics, directory: str | Path, precision: Precision = "double",
                     forward_dynamics: ForwardDynamics = "auto", functions: Iterable[str] = ()) -> Library:
-    """A derived model's C library in ``directory``: each function generated and compiled on
-    its first call (or now, for ``functions``), into a shared object of its own.
-
-    Parameters
-    ----------
-    dyn
-        A :func:`fmugen.derive` result.
-    directory
-        Where the C files and the shared objects go (created if missing), a subfolder
-        ``<function>-<hash of its C>`` for each function; one already there is reused.
-    precision
-        The C type of the generated code: ``double`` or ``float``.
-    forward_dynamics
-        ``"auto"``, ``"articulated"`` or ``"cholesky"``: how forward dynamics solves for qdd
-        (:attr:`fmugen.codegen.CConfig.forward_dynamics`).
-    functions
-        Generated functions to compile now (``"mass_matrix"``, ``"forward_dynamics"``, ...: the
-        C names after the model's prefix).
-
-    Returns
-    -------
-    Library
-        The library; its methods compile what they call.
-    """
+    """A derived model's C library in ``directory`` (created if missing): each function
+    generated and compiled on its first call, or now for the names in ``functions``
+    (``"mass_matrix"``, ...: the C names after the model's prefix), into a subfolder
+    ``<function>-<hash of its C>`` (one already there is reused). ``precision``: ``double`` or
+    ``float``; ``forward_dynamics``: :attr:`fmugen.codegen.CConfig.forward_dynamics`."""
     config = CConfig(precision, lagrangian_derivatives=True, forward_dynamics=forward_dynamics)
     find_compiler()  # no compiler is an error now, not at the first call
     directory = Path(directory)
