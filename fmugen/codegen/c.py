@@ -31,6 +31,12 @@ SUPPORT_HEADER = "fmugen_linalg.h"
 #: The parts of a split function go into files of about this many operations each: few enough
 #: compiler processes (each costs its start-up and the headers), enough to compile in parallel.
 FILE_OPS = 12000
+#: The functions of the derivative and regressor groups: a group is generated only when one of
+#: its functions is asked for (:attr:`CConfig.functions`), so that a library that compiles one
+#: function at a time (:mod:`fmugen.library`) does not pay for the others.
+DERIVATIVE_FUNCTIONS = ("inverse_dynamics_derivatives", "forward_dynamics_derivatives", "energy_derivatives",
+                        "lagrangian_derivatives")
+REGRESSOR_FUNCTIONS = ("regressor", "base_regressor")
 
 
 @dataclass(frozen=True)
@@ -75,15 +81,18 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # a floating base has no derivatives yet: its C is the functions of the tape and the regressors; the
-    # derivatives have no contact terms yet (derive/contact.py), so a model with contacts has none
-    tangents = not dyn.floating_base
+    # the derivatives have no contact terms yet (derive/contact.py), so a model with contacts has none
+
+    def asked(group: tuple[str, ...]) -> bool:  # a group not asked for is not generated at all
+        return not config.functions or bool(set(group) & set(config.functions))
+
     functions = (c_functions(dyn, config, prepared)
                  + (derivative_functions(dyn, config, prepared)
-                    if config.derivatives and tangents and not dyn.model.contacts else [])
+                    if config.derivatives and not dyn.model.contacts and asked(DERIVATIVE_FUNCTIONS) else [])
                  + kinematics_functions(dyn, config, prepared)
                  + contact_functions(dyn, config, prepared)
-                 + (regressor_functions(dyn, config, prepared) if config.regressor else []))
+                 + (regressor_functions(dyn, config, prepared)
+                    if config.regressor and asked(REGRESSOR_FUNCTIONS) else []))
     if config.functions:
         unknown = sorted(set(config.functions) - {f.name for f in functions})
         if unknown:

@@ -203,6 +203,12 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
 
         rate = configuration_rate(dyn.q, dyn.qd)
         outputs += [("configuration_rate", f"qdot[{k}]", rate[k]) for k in range(dyn.nq)]
+        if wanted("configuration_rate_derivatives"):  # (the FMU's directional derivatives of der(q))
+            nq = dyn.nq
+            outputs += [("configuration_rate_derivatives", f"dqdot_dq[{k * nq + j}]", sp.diff(rate[k], x))
+                        for k in range(nq) for j, x in enumerate(dyn.q)]
+            outputs += [("configuration_rate_derivatives", f"dqdot_dqd[{k * n + j}]", sp.diff(rate[k], x))
+                        for k in range(nq) for j, x in enumerate(dyn.qd)]
         outputs += [("center_of_mass", f"com[{k}]", out["com"][k]) for k in range(3)]
         outputs += [("centroidal_momentum", f"h[{k}]", out["momentum"][k]) for k in range(6)]
 
@@ -245,6 +251,8 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
         *((("configuration_rate", "derivative of the configuration along the velocity: qdot (NQ) = (R(quat) v_b, "
             "1/2 quat (x) (omega_b, 0), joint velocities), the quaternion x y z w (not normalised here)",
             ("p", "q", "qd", "qdot"), ("qdot",)),
+           ("configuration_rate_derivatives", "the Jacobians of configuration_rate in the entries of q (NQ x NQ) and in qd"
+            " (NQ x NV), row-major", ("p", "q", "qd", "dqdot_dq", "dqdot_dqd"), ("dqdot_dq", "dqdot_dqd")),
            ("center_of_mass", "centre of mass of the whole robot in the world frame, com[3] (m)", ("p", "q", "com"),
             ("com",)),
            ("centroidal_momentum", "centroidal momentum h[6], world axes: the linear momentum (kg.m/s), then the "

@@ -30,8 +30,12 @@ FMU_FUNCTIONS = ("forward_dynamics", "energy")
 FMU_DERIVATIVE_FUNCTIONS = ("mass_matrix", "forward_dynamics_derivatives", "energy_derivatives",
                             "lagrangian_derivatives")
 #: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics),
-#: and the centre of mass and the momentum of its outputs.
+#: and the centre of mass and the momentum of its outputs; with exact derivatives der(q)'s
+#: Jacobians. It has no symplectic integrator (whose Newton step is in q and dq/dt = qd), hence
+#: neither M nor the second derivatives.
 FMU_FLOATING_FUNCTIONS = ("configuration_rate", "center_of_mass", "centroidal_momentum")
+FMU_FLOATING_DERIVATIVE_FUNCTIONS = ("forward_dynamics_derivatives", "energy_derivatives",
+                                     "configuration_rate_derivatives")
 #: What an FMU with contact points calls besides: the outputs contact.<point>.force and .penetration.
 FMU_CONTACT_FUNCTIONS = ("contact_forces", "contact_penetration")
 
@@ -40,11 +44,16 @@ def fmu_code(derivatives: bool = True, floating_base: bool = False, contacts: bo
     """The generated C an FMU carries: the forward dynamics and the energy and, with
     ``derivatives``, their derivatives (directional derivatives, the symplectic integrator's
     Newton step with M and the second derivatives), with a ``floating_base`` the configuration's
-    rate, with ``contacts`` the contact forces and depths; nothing the runtime does not call (M, S, g, ID, kinematics and the regressors are the C
-    library's, ``fmugen c``)."""
+    rate (and its Jacobians; the derivatives are in the NQ entries of q, the FMU's states), with
+    ``contacts`` the contact forces and depths; nothing the runtime does not call (M, S, g, ID,
+    kinematics and the regressors are the C library's, ``fmugen c``)."""
+    contact = FMU_CONTACT_FUNCTIONS if contacts else ()
+    if floating_base:
+        return CConfig(regressor=False, derivatives=derivatives, configuration_derivatives=True,
+                       functions=FMU_FUNCTIONS + FMU_FLOATING_FUNCTIONS
+                       + (FMU_FLOATING_DERIVATIVE_FUNCTIONS if derivatives else ()) + contact)
     return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives,
-                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ())
-                   + (FMU_FLOATING_FUNCTIONS if floating_base else ()) + (FMU_CONTACT_FUNCTIONS if contacts else ()))
+                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ()) + contact)
 
 
 #: The generated C of an FMU with exact derivatives.
@@ -56,13 +65,8 @@ def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
     whatever the size (their code grows as n^2: the symplectic integrator's second derivatives
     from the velocity recursion, derive/recursions.py; the solves of forward dynamics' by loops
     above ``CConfig.unrolled_max`` coordinates, codegen/solve.py; build times: bench/RESULTS.md,
-    "Derivatives at scale"). A floating base or contact points have none yet: their FMU is built
-    without them, and ``derivatives=True`` is a :class:`BuildError`."""
-    if dyn.floating_base:  # (no derivatives in the tangent space yet: derive/free_flyer.py)
-        if derivatives:
-            raise BuildError(f"{dyn.name}: exact derivatives of a floating base are not available yet; "
-                             "build without --derivatives")
-        return False
+    "Derivatives at scale"). With contact points there are none yet: their FMU is built without
+    them, and ``derivatives=True`` is a :class:`BuildError`."""
     if dyn.model.contacts:  # (the derivative functions have no contact terms yet: derive/contact.py)
         if derivatives:
             raise BuildError(f"{dyn.name}: exact derivatives with contact points are not available yet; "

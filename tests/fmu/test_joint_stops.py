@@ -417,8 +417,6 @@ def test_the_c_librarys_impact_is_the_impulsive_law(tmp_path):
     """<name>_impact of the C library on the two-link chain: qd + dv with
     dv = -(1 + e) M^-1 J^T (J M^-1 J^T)^-1 J qd, M from the library's own mass matrix (not the
     forward dynamics the impact uses), and the kinetic energy falls by (1 - e^2) of J's part."""
-    import ctypes
-
     from fmugen.pipeline import compile_library
     from fmugen.resources import bundled_models
 
@@ -431,13 +429,7 @@ def test_the_c_librarys_impact_is_the_impulsive_law(tmp_path):
     J = np.array([0.0, 1.0])
     w = np.linalg.solve(M, J)
     expected = qd - (1 + e) * w * (J @ qd) / (J @ w)
-    out, work = qd.copy(), np.zeros(4)
-    pointer = ctypes.POINTER(ctypes.c_double)
-    impact = lib._lib.double_pendulum_impact
-    impact.restype = ctypes.c_int
-    rc = impact(*(a.ctypes.data_as(pointer) for a in (lib._params(None), q, out, np.zeros(2))),
-                ctypes.c_int(1), ctypes.c_double(e), work.ctypes.data_as(pointer))
-    assert rc == 0
+    out = lib.impact(q, qd, 1, e)
     assert out == pytest.approx(expected, abs=1e-12) and out[1] == -e * qd[1]
     T = lambda v: 0.5 * v @ M @ v  # noqa: E731
     assert T(out) == pytest.approx(T(qd) - 0.5 * (1 - e**2) * (J @ qd) ** 2 / (J @ w), abs=1e-12)
