@@ -106,7 +106,7 @@ def main(argv: list[str] | None = None) -> int:
         "CPU seconds (user + system) of the process and its compiler processes, median.",
         results.table(["case", "CPU s", "target", "÷ every function first", "runs"], rows),
         "`compile_library` generates and compiles each function on its first call, into a shared object "
-        "of its own (fmugen/library.py); the anchor generates and compiles every function, derivatives and "
+        "of its own (fmugen/library_build.py); the anchor generates and compiles every function, derivatives and "
         "regressors included, before the first call. The machine is shared, so CPU seconds run high when "
         "it is loaded (caches, frequency): compare the cases of one run.",
     ])

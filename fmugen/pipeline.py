@@ -134,7 +134,7 @@ def compile_library(model_or_dynamics: ModelLike, directory: str | Path,
     ``check`` as in :func:`build_fmu`, ``precision`` as in :func:`write_c`; ``forward_dynamics``
     (``"auto"``, ``"articulated"``, ``"cholesky"``) as :attr:`fmugen.codegen.CConfig.forward_dynamics`.
     """
-    from .library import compile_library as _compile
+    from .library_build import compile_library as _compile
 
     return _compile(checked(as_dynamics(model_or_dynamics, fixed_parameters), check), directory, precision,
                     forward_dynamics, functions)

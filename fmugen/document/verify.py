@@ -91,8 +91,16 @@ def _value(e, env: dict):
     """A tape expression's value from its symbols' values in ``env`` (arrays of the states)."""
     if e.is_Symbol:
         return env[e]
-    if e.is_Number:
+    if e.is_number:  # (pi, E, and constant sub-expressions as well as numbers)
         return float(e)
+    name = type(e).__name__
+    if not (e.is_Add or e.is_Mul or e.is_Pow or name in _FUNCTIONS):
+        # anything else a model may hold (a Piecewise of a contact law, asin, ...): SymPy's own
+        # translation to NumPy, over the node's symbols
+        import sympy as sp
+
+        symbols = sorted(e.free_symbols, key=str)
+        return sp.lambdify(symbols, e, "numpy")(*(env[x] for x in symbols))
     args = [_value(a, env) for a in e.args]
     if e.is_Add:
         return sum(args[1:], args[0])
@@ -103,9 +111,6 @@ def _value(e, env: dict):
         return product
     if e.is_Pow:
         return args[0] ** args[1]
-    name = type(e).__name__
-    if name not in _FUNCTIONS:
-        raise ValueError(f"the report's checks cannot evaluate {name}")
     return _FUNCTIONS[name](*args)
 
 

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 import fmugen
-import fmugen.library
+import fmugen.library_build
 from fmugen.codegen import CConfig, c_files
 from fmugen.codegen.c import sources
 from fmugen.files import write_files
@@ -40,7 +40,7 @@ def test_a_shared_object_in_the_folder_is_reused(tmp_path, monkeypatch):
     def refuse(*args, **kwargs):
         raise AssertionError("compiled again")
 
-    monkeypatch.setattr(fmugen.library, "compile_shared", refuse)
+    monkeypatch.setattr(fmugen.library_build, "compile_shared", refuse)
     again = fmugen.compile_library(_derived(), tmp_path)  # a fresh derivation: the same C
     assert np.array_equal(again.g(q), first.g(q)) and again.paths["gravity"] == first.paths["gravity"]
 
