@@ -1,7 +1,8 @@
 """Ground contact's cost: the standing go1 FMU's real-time factor in FMPy co-simulation at a 1 ms
 communication step (joints held by a PD posture controller through the FMU's inputs, a loop over
-doStep), and the contact forces' cost against forward dynamics in the generated C (gcc -O2, one
-program, interleaved, medians).
+doStep), and the contact forces' cost against forward dynamics in the generated C (the
+``_prepared`` functions the FMU calls, parameters prepared once; gcc -O2, one program,
+interleaved, medians).
 
     python bench/contact.py [--seconds 5] [--runs 5]
 """
@@ -29,14 +30,16 @@ static double now(void) { struct timespec t; clock_gettime(CLOCK_MONOTONIC, &t);
 int main(void) {
     double p[GO1_NP], q[GO1_NQ] = {0}, v[GO1_NV] = {0}, u[GO1_NU] = {0}, a[GO1_NV], f[12], sink = 0;
     int r, k, n = 20000;
+    go1_prepared w;
     go1_default_parameters(p);
+    go1_prepare(p, &w);  /* once, as the FMU does per change of the parameters */
     q[2] = 0.3; q[6] = 1.0;
     for (k = 0; k < GO1_NV; k++) v[k] = 0.01 * k;
     for (r = 0; r < %(runs)d; r++) {
         double t0 = now();
-        for (k = 0; k < n; k++) { q[2] = 0.27 + 1e-7 * (k & 7); go1_forward_dynamics(p, q, v, u, a); sink += a[2]; }
+        for (k = 0; k < n; k++) { q[2] = 0.27 + 1e-7 * (k & 7); go1_forward_dynamics_prepared(&w, q, v, u, a); sink += a[2]; }
         double t1 = now();
-        for (k = 0; k < n; k++) { q[2] = 0.27 + 1e-7 * (k & 7); go1_contact_forces(p, q, v, f); sink += f[2]; }
+        for (k = 0; k < n; k++) { q[2] = 0.27 + 1e-7 * (k & 7); go1_contact_forces_prepared(&w, q, v, f); sink += f[2]; }
         double t2 = now();
         printf("%%.6g %%.6g\n", (t1 - t0) / n * 1e6, (t2 - t1) / n * 1e6);
     }

@@ -144,3 +144,28 @@ def mass_and_gravity(model: fmugen.Model, x) -> tuple[np.ndarray, np.ndarray]:
         M += m * V.T @ V - V.T @ H @ W + W.T @ H @ V + W.T @ I @ W
         g -= (R @ (m * V - H @ W)).T @ G
     return M, g
+
+
+#: The contact law's parameters of :func:`contact_law` (the FMU's names).
+LAW_NAMES = ("contact.stiffness", "contact.dissipation", "contact.static_friction", "contact.dynamic_friction",
+             "contact.stiction_velocity")
+
+
+def contact_law(law: dict[str, float], depth: float, velocity) -> np.ndarray:
+    """The ground's force on a point (issue 24's law, written out independently of fmugen's):
+    Hunt-Crossley ``k delta (1 + d delta_dot)``, Stribeck-shaped regularized Coulomb friction."""
+    k, d, mu_s, mu_d, vs = (law[n] for n in LAW_NAMES)
+    velocity = np.asarray(velocity, dtype=float)
+    factor = 1 - d * velocity[2]
+    fn = k * depth * factor if depth > 0 and factor > 0 else 0.0
+    speed = float(np.hypot(velocity[0], velocity[1]))
+    s = speed / vs
+    if s < 1:
+        mu = mu_s * s * (2 - s)
+    elif s < 3:
+        x = (s - 1) / 2
+        mu = mu_s - (mu_s - mu_d) * x * x * (3 - 2 * x)
+    else:
+        mu = mu_d
+    tangential = -mu * fn * velocity[:2] / speed if speed > 0 else np.zeros(2)
+    return np.array([*tangential, fn])

@@ -19,7 +19,7 @@ C^1 everywhere (slope 2 mu_s at 0, 0 at s = 1 and s = 3), and f_t is written wit
 ``mu(s) / s`` (``mu_s (2 - s)`` below s = 1), so it has no division by |v_t| near rest.
 
 Why on the tape and not a hand-written runtime function: the points' heights and velocities are
-tape entries already (the frames' poses and Jacobians), the law is a few Piecewise entries on top
+tape entries already (the frames' poses and Jacobians, the links' velocities), the law is a few Piecewise entries on top
 of them, and recorded there it reaches the standalone C library (``<name>_contact_forces``, float
 and double), the FMU and forward dynamics through one definition, with no second C copy to keep
 in step (docs/contact.md).
@@ -58,7 +58,16 @@ def point_force(t: Tape, depth: sp.Expr, velocity: list[sp.Expr], law: dict[str,
 
 def add_contacts(model: Model, program: Program, qd: tuple[sp.Symbol, ...], values: dict | None) -> None:
     """Record the contact forces on ``program``'s tape and put them into its forward dynamics
-    and potential energy (the module docstring); ``values``: the parameters built in as numbers."""
+    and potential energy (the module docstring); ``values``: the parameters built in as numbers.
+
+    A point's velocity has two forms: ``J v`` with the frame's Jacobian (whose columns forward
+    dynamics shares with ``J^T f``) and the link's spatial velocity moved to the point
+    (``Program.velocity``: a few entries on the recursion's velocities, where ``J v`` takes a
+    column per joint on the path). Each is recorded, and forward dynamics and ``contact_forces``
+    each keep the one with fewer operations (bench/RESULTS.md, "Ground contact").
+    """
+    from .newton_euler import cheaper
+
     t = program.tape
     out = program.outputs
     if "qdd" not in out:
@@ -72,21 +81,29 @@ def add_contacts(model: Model, program: Program, qd: tuple[sp.Symbol, ...], valu
     for force in model.forces:
         slots[force.name] = k
         k += 6 if force.moment else 3
-    forces, depths, energy, substitute = [], [], sp.Integer(0), {}
+    depths, energy = [], sp.Integer(0)
     for contact in model.contacts:
-        frame = frames[contact.name]
-        velocity = [t(sum((frame.jacobian[3 + r, c] * qd[c] for c in range(len(qd))), sp.Integer(0)))
-                    for r in range(3)]
-        depth = t(sp.Float(contact.radius) - (frame.origin[2] - law[GROUND]))
-        f = point_force(t, depth, velocity, law)
-        forces += f
+        depth = t(sp.Float(contact.radius) - (frames[contact.name].origin[2] - law[GROUND]))
         depths.append(depth)
         energy += t(sp.Piecewise((law[STIFFNESS] * depth**2 / 2, depth > 0), (0, True)))
-        symbols = program.inputs[slots[contact.name]:slots[contact.name] + 3]
-        substitute.update({s: t(s + fr) for s, fr in zip(symbols, f)})
-    out["qdd"] = sp.Matrix(substituted(t, list(out["qdd"]), substitute))
+
+    def jacobian(name: str) -> list[sp.Expr]:
+        J = frames[name].jacobian
+        return [t(sum((J[3 + r, c] * qd[c] for c in range(len(qd))), sp.Integer(0))) for r in range(3)]
+
+    candidates = []
+    for velocity in (jacobian, program.velocity):
+        forces, substitute = [], {}
+        for contact, depth in zip(model.contacts, depths):
+            f = point_force(t, depth, velocity(contact.name), law)
+            forces += f
+            symbols = program.inputs[slots[contact.name]:slots[contact.name] + 3]
+            substitute.update({s: t(s + fr) for s, fr in zip(symbols, f)})
+        candidates.append((forces, substituted(t, list(out["qdd"]), substitute)))
+    prepared = values is None
+    out["qdd"] = sp.Matrix(cheaper(t, candidates, lambda c: c[1], prepared)[1])
     out["U"] = sp.Matrix([t(out["U"][0] + energy)])
-    out["contact_forces"] = sp.Matrix(forces)
+    out["contact_forces"] = sp.Matrix(cheaper(t, candidates, lambda c: c[0], prepared)[0])
     out["contact_depth"] = sp.Matrix(depths)
 
 

@@ -274,7 +274,11 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
         return vecs
 
     outputs = DeferredOutputs(outputs, ("tau", "cg", "c"), newton_euler)
-    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv))
+    def velocity(name: str) -> list:
+        """A frame's origin's velocity in the world: the base frame's of the recursions, turned by R."""
+        return t.vector(matvec(ff.R, tree.frame_velocity(name)))
+
+    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv), velocity)
 
 
 def _external(ff: _FreeFlyer, frames: list, symbols: list, nv: int) -> sp.Matrix:

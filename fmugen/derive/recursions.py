@@ -240,6 +240,25 @@ class _Tree:
         R, o = self.R[link], self.o[link]
         return (R * local.rotation).applyfunc(t), (o + R * local.translation).applyfunc(t)
 
+    def velocity(self, link: int, frame) -> list:
+        """The velocity (base-frame components) of the origin of a frame given in a link's frame
+        (-1: the base), from the link's spatial velocity of :meth:`velocities`: ``R_i (u_i + w_i x r)``
+        with ``r`` the point in the joint frame (a few entries on top of the recursion's, where a
+        Jacobian would take a column per joint on the path and a product with the velocity)."""
+        t = self.t
+        r = [self.sub(x) for x in frame.translation]
+        if link < 0:
+            w, u = self.base_velocity
+            return t.vector(add(u, cross(w, r)))
+        local = snapped(self.joints[link].to_link.then(Frame(sp.eye(3), sp.Matrix(r))))
+        w, u = self.v[link]
+        return t.vector(matvec(self.R[link], t.vector(add(u, cross(w, list(local.translation))))))
+
+    def frame_velocity(self, name: str) -> list:
+        """:meth:`velocity` of the model's kinematic frame ``name``."""
+        frame = next(f for f in self.model.kinematic_frames() if f.name == name)
+        return self.velocity(frame.link, frame.pose)
+
     def jacobian(self, link: int, x: sp.Matrix) -> dict[int, tuple[list, list]]:
         """The columns of the Jacobian of a point ``x`` (base frame) fixed to ``link``, per joint
         on its path to the root: angular velocity ``z_j`` (revolute) and the velocity of the point,
@@ -364,7 +383,7 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
         return {"S": S.applyfunc(t), **{k: v.applyfunc(t) for k, v in vecs.items()}}
 
     outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler)
-    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(tree, n))
+    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(tree, n), tree.frame_velocity)
 
 
 def _kinematic_frames(tree: _Tree, n: int) -> tuple[KinematicFrame, ...]:

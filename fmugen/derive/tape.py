@@ -13,7 +13,7 @@ the tape is linear in its length, and identical entries are shared when they are
 from __future__ import annotations
 
 import threading
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import sympy as sp
@@ -281,12 +281,17 @@ class Program:
     frames
         Each kinematic frame's pose and Jacobian (:class:`KinematicFrame`; none for a free
         Lagrangian model).
+    velocity
+        A frame's name to the velocity of its origin (3 expressions, the frames' components),
+        recorded on the tape when called, from the recursions' link velocities; ``None`` for a
+        free Lagrangian model.
     """
 
     def __init__(self, tape: Tape, outputs: dict[str, sp.Matrix], qdd: tuple, inputs: tuple,
-                 frames: tuple[KinematicFrame, ...] = ()) -> None:
+                 frames: tuple[KinematicFrame, ...] = (),
+                 velocity: Callable[[str], list[sp.Expr]] | None = None) -> None:
         self.tape, self.outputs, self.qdd, self.inputs = tape, outputs, qdd, inputs
-        self.frames = frames
+        self.frames, self.velocity = frames, velocity
 
     def expanded(self, name: str) -> sp.Matrix:
         """An output as a plain SymPy matrix in q, qd, qdd, the parameters and the inputs."""

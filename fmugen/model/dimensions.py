@@ -188,8 +188,9 @@ def _fields(data: dict) -> list[tuple[str, object, str]]:
             out.append((f"{f}.start", link["start"], "angle" if revolute else "length"))
         if "start_velocity" in link:
             out.append((f"{f}.start_velocity", link["start_velocity"], "angular_velocity" if revolute else "velocity"))
-    for name, spec in data.get("forces", {}).items():
-        out += [(f"forces.{name}.point[{j}]", v, "length") for j, v in enumerate(spec.get("point", []))]
+    for table in ("forces", "contacts"):
+        for name, spec in data.get(table, {}).items():
+            out += [(f"{table}.{name}.point[{j}]", v, "length") for j, v in enumerate(spec.get("point", []))]
     lagrangian = data.get("lagrangian", {})
     for i, c in enumerate(lagrangian.get("coordinates", [])):
         f = f"lagrangian.coordinates[{i}]"
