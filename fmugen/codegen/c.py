@@ -75,12 +75,10 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # a floating base has no derivatives or regressor yet: its C is the functions of the tape; the
-    # derivatives have no contact terms yet (derive/contact.py), so a model with contacts has none
+    # a floating base has no derivatives or regressor yet: its C is the functions of the tape
     tangents = not dyn.floating_base
     functions = (c_functions(dyn, config, prepared)
-                 + (derivative_functions(dyn, config, prepared)
-                    if config.derivatives and tangents and not dyn.model.contacts else [])
+                 + (derivative_functions(dyn, config, prepared) if config.derivatives and tangents else [])
                  + kinematics_functions(dyn, config, prepared)
                  + contact_functions(dyn, config, prepared)
                  + (regressor_functions(dyn, config, prepared) if config.regressor and tangents else []))

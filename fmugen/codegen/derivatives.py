@@ -76,7 +76,9 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
     M = out["M"]
     first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
     first_order = tape.closure(first)
-    tangents = [-J.dtau_dq[k, i] for k, i in cells] + [-J.dtau_dqd[k, i] for k, i in cells]
+    # d rhs / d x at fixed qdd: -d tau / d x, and the contact forces' J^T f (zero without contacts)
+    d_q, d_qd = J.dQc_dq - J.dtau_dq, J.dQc_dqd - J.dtau_dqd
+    tangents = [d_q[k, i] for k, i in cells] + [d_qd[k, i] for k, i in cells]
     tape_ops = tape.operations(first + tangents + list(J.dQe_dF), hoisted)
     body = entry_lines(tape, first_order, fd_printer, first, tape_ops)
     lines, solve_ops = solve_lines(n, lambda i, j: fd_printer.doprint(M[j, i]), lambda i: fd_printer.doprint(rhs[i]),
@@ -96,8 +98,8 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         return substitute_lines(n, rhs_c, lambda k: f"{name}[{k * cols + c}]", config)
 
     for name, cols, value in (
-        ("dqdd_dq", n, lambda c: lambda k: -J.dtau_dq[k, c]),
-        ("dqdd_dqd", n, lambda c: lambda k: -J.dtau_dqd[k, c]),
+        ("dqdd_dq", n, lambda c: lambda k: d_q[k, c]),
+        ("dqdd_dqd", n, lambda c: lambda k: d_qd[k, c]),
         ("dqdd_du", nu, lambda c: (lambda k: 1 if k == c else 0) if c < n else (lambda k: J.dQe_dF[k, c - n])),
     ):
         for c in range(cols):
@@ -109,7 +111,8 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         "forward_dynamics_derivatives",
         "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"
         + (f", u holding the {n} generalized forces and then the {nf} external force components" if nf else "")
-        + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1"
+        + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics"
+        + (" plus M^-1 d (J^T f) / d x of the contact forces" if dyn.model.contacts else "") + ", d qdd / d u = M^-1"
         + (" [I, J^T]" if nf else "") + " (the op count includes the unrolled Cholesky solves)",
         ("p", "q", "qd", "u", "dqdd_dq", "dqdd_dqd", "dqdd_du"), ("dqdd_dq", "dqdd_dqd", "dqdd_du"),
         body, fd_ops, (f"{real} qdd[{n}];",))
@@ -121,7 +124,7 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         "energy_derivatives",
         "gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g)",
         ("p", "q", "qd", "dT_dq", "dT_dqd", "dU_dq"), ("dT_dq", "dT_dqd", "dU_dq"), energy_picked, printer)
-    if not config.lagrangian_derivatives:
+    if not config.lagrangian_derivatives or dyn.model.contacts:  # (phi has no contact forces)
         return [f for f in (inverse, forward, energy) if f is not None]
     L = lagrangian_derivatives(dyn)
     lagrangian_picked = [(f"phi[{k}]", L.phi[k]) for k in range(n)]

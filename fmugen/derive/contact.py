@@ -4,7 +4,7 @@ Input: a derived :class:`~fmugen.derive.tape.Program` whose model has contact po
 force point, :class:`~fmugen.model.Contact`). Output: the same program with the contact forces
 (``contact_forces``, 3 per point, world frame, ground on robot), the penetrations
 (``contact_depth``), forward dynamics ``qdd`` with the forces as ``J^T f`` added to the points'
-force inputs, and ``U`` with the contacts' elastic energy.
+force inputs, that ``J^T f`` alone (``Q_contact``) and ``U`` with the contacts' elastic energy.
 
 The law (Drake's compliant point contact; Hunt-Crossley with linear stiffness): with the depth
 ``delta = radius - (z - ground.height)`` of the sphere's centre and its rate ``delta_dot = -z'``,
@@ -51,7 +51,10 @@ def point_force(t: Tape, depth: sp.Expr, velocity: list[sp.Expr], law: dict[str,
     vx, vy, vz = velocity
     rate = t(1 + law[DISSIPATION] * -vz)
     normal = t(sp.Piecewise((law[STIFFNESS] * depth * rate, sp.And(depth > 0, rate > 0)), (0, True)))
-    speed = t(sp.sqrt(t(vx**2 + vy**2)) / law[STICTION])
+    square = t(vx**2 + vy**2)
+    # |v_t| guarded at 0, where sqrt's derivative is infinite: its tangent there is 0 (and f_t's
+    # derivative the finite -2 mu_s f_n / v_s), not 0 * inf (derive/derivatives.py)
+    speed = t(t(sp.Piecewise((sp.sqrt(square), square > 0), (0, True))) / law[STICTION])
     scale = t(-friction_ratio(speed, law[STATIC], law[DYNAMIC]) * normal / law[STICTION])
     return [t(scale * vx), t(scale * vy), normal]
 
@@ -93,15 +96,19 @@ def add_contacts(model: Model, program: Program, qd: tuple[sp.Symbol, ...], valu
 
     candidates = []
     for velocity in (jacobian, program.velocity):
-        forces, substitute = [], {}
+        forces, substitute, alone = [], {}, {s: sp.S.Zero for s in program.inputs}
         for contact, depth in zip(model.contacts, depths):
             f = point_force(t, depth, velocity(contact.name), law)
             forces += f
             symbols = program.inputs[slots[contact.name]:slots[contact.name] + 3]
             substitute.update({s: t(s + fr) for s, fr in zip(symbols, f)})
-        candidates.append((forces, substituted(t, list(out["qdd"]), substitute)))
+            alone.update(zip(symbols, f))
+        candidates.append((forces, substituted(t, list(out["qdd"]), substitute), alone))
     prepared = values is None
-    out["qdd"] = sp.Matrix(cheaper(t, candidates, lambda c: c[1], prepared)[1])
+    chosen = cheaper(t, candidates, lambda c: c[1], prepared)
+    out["qdd"] = sp.Matrix(chosen[1])
+    # J^T f of the contacts alone (the external force inputs zero), for the exact derivatives
+    out["Q_contact"] = sp.Matrix(substituted(t, list(out["Q_ext"]), chosen[2]))
     out["U"] = sp.Matrix([t(out["U"][0] + energy)])
     out["contact_forces"] = sp.Matrix(cheaper(t, candidates, lambda c: c[0], prepared)[0])
     out["contact_depth"] = sp.Matrix(depths)

@@ -69,7 +69,11 @@ class Jacobians:
     dQe_dF
         ``d (J^T F) / d F`` (n x number of force inputs): the transposed force Jacobians.
     dT_dq, dT_dqd, dU_dq
-        Gradients of the kinetic and potential energy (n x 1).
+        Gradients of the kinetic and potential energy (n x 1; U with the contacts' elastic energy).
+    dQc_dq, dQc_dqd
+        ``d (J^T f) / d q`` and ``d / d qd`` of the ground contact forces ``f(q, qd)`` (n x n; zero
+        without contact points): forward dynamics has ``M qdd = rhs + J^T f``, inverse dynamics
+        (as the generated ``inverse_dynamics``) leaves them out.
     """
 
     dtau_dq: sp.Matrix
@@ -78,6 +82,8 @@ class Jacobians:
     dT_dq: sp.Matrix
     dT_dqd: sp.Matrix
     dU_dq: sp.Matrix
+    dQc_dq: sp.Matrix
+    dQc_dqd: sp.Matrix
 
 
 def friction_force(dyn: Dynamics) -> sp.Matrix:
@@ -99,7 +105,8 @@ def forward_dynamics_rhs(dyn: Dynamics) -> sp.Matrix:
     out = dyn.program.outputs
     u = sp.Matrix(force_input_symbols(dyn.nv))
     Qe = out["Q_ext"] if dyn.inputs else sp.zeros(dyn.nv, 1)
-    return u + friction_force(dyn) + Qe - out["cg"]
+    rhs = u + friction_force(dyn) + Qe - out["cg"]
+    return rhs + out["Q_contact"] if "Q_contact" in out else rhs
 
 
 #: Recording the tangents appends to the derivation's tape: one thread at a time (a library and
@@ -135,7 +142,8 @@ def _jacobians(dyn: Dynamics) -> Jacobians:
     out = dyn.program.outputs
     tau = list(inverse_dynamics_vector(dyn))
     T, U = out["T"][0], out["U"][0]
-    cols_q = [tangents.derivatives([*tau, T, U], x) for x in dyn.q]
+    Qc = list(out["Q_contact"]) if "Q_contact" in out else []
+    cols_q = [tangents.derivatives([*tau, T, U, *Qc], x) for x in dyn.q]
     if dyn.model.lagrangian is None and dyn.model.links:
         # a kinematic tree: tau = M qdd + S qd + g + f - J^T F with the Christoffel S, so
         # d(S qd)/dqd = 2 S (the Christoffel symbols are symmetric); only the friction f = -Q
@@ -145,10 +153,10 @@ def _jacobians(dyn: Dynamics) -> Jacobians:
         friction = [-e for e in dyn.Q]
         cols_qd = []
         for i, x in enumerate(dyn.qd):
-            d = tangents.derivatives([*friction, T], x)
-            cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + [d[n]])
+            d = tangents.derivatives([*friction, T, *Qc], x)
+            cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + d[n:])
     else:
-        cols_qd = [tangents.derivatives([*tau, T], x) for x in dyn.qd]
+        cols_qd = [tangents.derivatives([*tau, T, *Qc], x) for x in dyn.qd]
     Qe = list(out["Q_ext"]) if dyn.inputs else []
     cols_F = [tangents.derivatives(Qe, w) for w in dyn.inputs]
     return Jacobians(
@@ -158,6 +166,8 @@ def _jacobians(dyn: Dynamics) -> Jacobians:
         dT_dq=sp.Matrix([cols_q[i][n] for i in range(n)]),
         dT_dqd=sp.Matrix([cols_qd[i][n] for i in range(n)]),
         dU_dq=sp.Matrix([cols_q[i][n + 1] for i in range(n)]),
+        dQc_dq=sp.Matrix(n, n, lambda k, i: cols_q[i][n + 2 + k] if Qc else 0),
+        dQc_dqd=sp.Matrix(n, n, lambda k, i: cols_qd[i][n + 1 + k] if Qc else 0),
     )
 
 

@@ -68,10 +68,10 @@ def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
             raise BuildError(f"{dyn.name}: exact derivatives of a floating base are not available yet; "
                              "build without --derivatives")
         return False
-    if dyn.model.contacts:  # (the derivative functions have no contact terms yet: derive/contact.py)
+    if dyn.model.contacts:  # (the symplectic integrator's phi has no contact forces: codegen/derivatives.py)
         if derivatives:
-            raise BuildError(f"{dyn.name}: exact derivatives with contact points are not available yet; "
-                             "build without --derivatives")
+            raise BuildError(f"{dyn.name}: an FMU with contact points has no exact derivatives yet (the C library "
+                             "of a fixed base has them: fmugen c); build without --derivatives")
         return False
     if derivatives is not None:
         return bool(derivatives)
