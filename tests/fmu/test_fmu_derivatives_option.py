@@ -119,7 +119,8 @@ def test_simulation_equals_the_build_with_derivatives(plain, fmu, fmi_version, i
 
 def test_default_is_on_up_to_the_threshold_and_says_so_above():
     def model(n: int):
-        return types.SimpleNamespace(dof=n, name=f"chain{n}", floating_base=False)
+        return types.SimpleNamespace(dof=n, name=f"chain{n}", floating_base=False,
+                                     model=types.SimpleNamespace(contacts=()))
 
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # no note where they are included
