@@ -15,11 +15,11 @@ import sympy as sp
 from . import expressions, inertia
 from ..errors import ModelError
 from .bounds import finite_number, finite_value
-from .data import (Body, Contact, Coordinate, Drive, ExternalForce, Frame, Lagrangian, Link, Model, Parameter,
-                   coordinate_symbols)
+from .data import Body, Coordinate, Drive, ExternalForce, Frame, Lagrangian, Link, Model, Parameter, coordinate_symbols
 from .dimensions import check_dimensions
 from .experiment import START_KEYS, read_experiment
 from .names import c_stem, is_identifier, is_reserved
+from .toml_contacts import toml_contacts
 from .units import parse_unit
 
 if sys.version_info >= (3, 11):
@@ -275,28 +275,6 @@ class _Reader:
             result.append(ExternalForce(name, link_names.index(spec["link"]), point, moment))
         return tuple(result)
 
-    def contacts(self, table: object, link_names: list[str], taken: set[str]) -> tuple[ExternalForce, ...]:
-        """``[contacts.<name>]``: ground contact points (a link, the sphere's centre in its frame
-        and its radius), each a force point as the URDF reader's (:mod:`fmugen.model.urdf.contacts`)."""
-        if not isinstance(table, dict):
-            raise self.fail("contacts", "expected tables [contacts.<name>]")
-        result = []
-        for name, spec in table.items():
-            field = f"contacts.{name}"
-            expressions.check_name(self.path, field, name, set())
-            if name in taken:
-                raise self.fail(field, f"a force point is called {name!r} already")
-            spec = self.check_keys(field, spec, {"link", "point", "radius", "description"}, {"link"})
-            if spec["link"] not in link_names:
-                raise self.fail(f"{field}.link", f"no link named {spec['link']!r} (links: {', '.join(link_names)})")
-            point = self.vector(f"{field}.point", spec.get("point", [0, 0, 0]))
-            radius = finite_number(self.path, f"{field}.radius", spec.get("radius", 0.0))
-            if radius < 0:
-                raise self.fail(f"{field}.radius", f"the radius must not be negative, got {radius:g}")
-            result.append((ExternalForce(name, link_names.index(spec["link"]), point, False, spec["link"]),
-                           Contact(name, float(radius))))
-        return tuple(result)
-
     def lagrangian(self, table: object) -> tuple[tuple[Coordinate, ...], Lagrangian]:
         lag = self.check_keys("lagrangian", table, _LAGRANGIAN_KEYS, {"coordinates", "kinetic", "potential"})
         coords_decl = lag["coordinates"]
@@ -421,19 +399,12 @@ def read_toml_model(path: Path) -> Model:
         coords = tuple(Coordinate(l.name, l.joint, **reader.starts(f"links[{i}]", t))
                        for i, (l, t) in enumerate(zip(links, data["links"])))
         forces = reader.forces(data.get("forces", {}), [l.name for l in links])
-        points = reader.contacts(data.get("contacts", {}), [l.name for l in links], {f.name for f in forces})
-        if points:
-            from .urdf.contacts import contact_parameters
-
-            clash = sorted({p.name for p in parameters} & {p.name for p in contact_parameters()})
-            if clash:
-                raise reader.fail(f"parameters.{clash[0]}", "the name of a contact law parameter (contacts declared)")
-            forces += tuple(f for f, _ in points)
-            parameters = (*parameters, *contact_parameters())
+        forces, contacts, parameters = toml_contacts(path, data.get("contacts", {}), [l.name for l in links], forces,
+                                                     parameters)
         check_dimensions(path, data, parameters)
         return Model(name, description, str(path), parameters, coords, gravity, links=links,
                      drives=drives, forces=forces, metadata=metadata, experiment=experiment,
-                     contacts=tuple(c for _, c in points))
+                     contacts=contacts)
     if "gravity" in head or "dh_convention" in head:
         raise reader.fail("model.gravity" if "gravity" in head else "model.dh_convention",
                           "not used by a [lagrangian] model (write gravity into the potential)")

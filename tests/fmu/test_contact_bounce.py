@@ -113,3 +113,17 @@ def test_with_dissipation_the_energy_never_rises(ball):
     rises = np.diff(result["E"])
     assert result["E"][-1] < 0.5 * result["E"][0]  # it did lose energy (contact and friction)
     assert rises.max() <= 1e-9
+
+
+@pytest.mark.slow
+def test_under_cvode_the_apex_is_the_co_simulations(ball):
+    """Model Exchange under FMPy's CVode at rtol 1e-10 (its default 1e-4 is far too loose for a
+    stiff contact): within 1e-7 of co-simulation and of the independent apex (measured 6e-9)."""
+    from fmpy import simulate_fmu
+
+    starts = {"q[3]": DROP, "contact.dissipation": 1.0}
+    me = simulate_fmu(ball, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10, stop_time=1.2,
+                      output_interval=1e-3, start_values=starts, output=["q[3]", FORCE])
+    cs = simulate(ball, 1.2, **{"contact.dissipation": 1.0})
+    assert measured_apex(me) == pytest.approx(measured_apex(cs), rel=1e-7)
+    assert measured_apex(me) == pytest.approx(independent_apex(1e5, 1.0), rel=1e-7)

@@ -57,3 +57,25 @@ def test_on_a_slope_it_creeps_at_the_regularizations_speed(tmp_path):
     creep = (1 - math.sqrt(1 - ratio)) * 0.01
     assert result["qd[1]"][-1] == pytest.approx(creep, rel=0.02)
     assert np.ptp(result["qd[1]"][-200:]) < 1e-3 * creep  # a steady creep
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("version", [2, 3], ids=["fmi2", "fmi3"])
+def test_under_cvode_the_box_stops_and_rests_where_co_simulation_has_it(tmp_path, version):
+    """Model Exchange under FMPy's CVode at rtol 1e-10 (measured: the distance within 2e-12
+    relative of co-simulation, the height within 5e-10 m)."""
+    from fmpy import simulate_fmu
+
+    (tmp_path / "box.urdf").write_text(BOX)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = fmugen.load_model(tmp_path / "box.urdf", floating_base=True, contact=CORNERS)
+        fmu = fmugen.build_fmu(model, tmp_path / "box.fmu", fmi_version=version)
+    starts = {"q[3]": REST, "qd[1]": 2.0, "contact.static_friction": 0.5, "contact.dynamic_friction": 0.5}
+    me = simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10, stop_time=0.8,
+                      output_interval=1e-3, start_values=starts, output=["q[1]", "q[3]", "qd[1]"])
+    cs = run(fmu, 0.8, **{"qd[1]": 2.0})
+    assert abs(me["qd[1]"][-1]) < 1e-6 and abs(cs["qd[1]"][-1]) < 1e-6  # both stopped
+    assert me["q[1]"][-1] == pytest.approx(cs["q[1]"][-1], rel=1e-7)
+    assert me["q[3]"][-1] == pytest.approx(cs["q[3]"][-1], abs=1e-8)
+    assert me["q[3]"][-1] == pytest.approx(REST, abs=1e-8)  # resting on its corners

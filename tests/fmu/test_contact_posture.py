@@ -1,5 +1,6 @@
 """go1 with free joints held in a standing pose by a joint PD controller applied through the FMU's
-inputs from FMPy (a loop over doStep at 1 ms): it stands for 5 s on its four feet."""
+inputs from FMPy (a loop over doStep at 1 ms): it stands for 5 s on its four feet; and with its
+joints locked, Model Exchange under CVode stands it where co-simulation does."""
 from __future__ import annotations
 
 import warnings
@@ -78,3 +79,29 @@ def test_go1_held_by_a_pd_controller_through_the_inputs_stands_for_5_s(tmp_path)
     assert lowest_upright > np.cos(np.radians(5))  # the base stays within 5 degrees of upright
     assert worst_joint < 0.3  # no joint runs away from its reference
     assert sum(forces) == pytest.approx(weight, rel=1e-2) and min(forces) > 0.1 * weight  # on four feet
+
+
+def test_the_locked_go1_stands_under_cvode_as_in_co_simulation(tmp_path):
+    """Both FMI versions from one derivation; CVode at rtol 1e-8 (1e-10 only costs time here):
+    the base's height within 1e-9 m, its drift in x and y within 1e-7 m and the feet's forces within
+    1e-4 relative of co-simulation (measured: 1e-12 m, 2e-9 m and 4e-6)."""
+    from fmpy import simulate_fmu
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model = fmugen.load_model(URDF, floating_base=True, contacts="collision-spheres", lock=POSE)
+        dyn = fmugen.derive(model)
+        fmus = [fmugen.build_fmu(dyn, tmp_path / f"go1_{v}.fmu", fmi_version=v) for v in (2, 3)]
+    starts = {"q[3]": standing_height() + 0.05}  # the lowest foot 5 cm above the ground
+    feet = [f"contact.{c.name}.force[3]" for c in model.contacts]
+    output = ["q[1]", "q[2]", "q[3]", *feet]
+    weight = sum(p.value for p in model.parameters if p.name.startswith("m_")) * 9.81
+    for fmu in fmus:
+        cs = simulate_fmu(fmu, stop_time=2.0, output_interval=1e-3, start_values=starts, output=output)
+        me = simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-8, stop_time=2.0,
+                          output_interval=1e-3, start_values=starts, output=output)
+        for name, tolerance in (("q[1]", 1e-7), ("q[2]", 1e-7), ("q[3]", 1e-9)):
+            assert me[name][-1] == pytest.approx(cs[name][-1], abs=tolerance)
+        for name in feet:
+            assert me[name][-1] == pytest.approx(cs[name][-1], rel=1e-4)
+        assert sum(me[n][-1] for n in feet) == pytest.approx(weight, rel=1e-3)

@@ -67,7 +67,7 @@ def test_the_contact_point_pushes_as_written_out_by_hand(library, q1, qd1, qd2):
 
 @pytest.mark.parametrize("table, field, reason", [
     ('[contacts.foot]\nlink = "nowhere"', "contacts.foot.link", "no link named 'nowhere'"),
-    ('[contacts.foot]\nlink = "shift"\nradius = -1', "contacts.foot.radius", "must not be negative"),
+    ('[contacts.foot]\nlink = "shift"\nradius = -1', "contacts.foot.radius", "must be non-negative"),
     ('[contacts.foot]\nlink = "shift"\nradius = "big"', "contacts.foot.radius", "expected a finite number"),
     ('[contacts.foot]\nlink = "shift"\npoint = [0, 0]', "contacts.foot.point", ""),
     ('[contacts.foot]\nlinks = "shift"', "contacts.foot.links", "unknown key"),

@@ -18,7 +18,9 @@ from pathlib import Path
 
 import sympy as sp
 
+from .. import expressions
 from ...errors import ModelError
+from ..bounds import finite_number
 from ..data import ExternalForce, Frame, Parameter
 from .numbers import exact_number
 from .xml import UrdfRobot
@@ -108,6 +110,35 @@ def contact_specs(path: Path, robot: UrdfRobot, contacts: str | None, contact: S
         count[link] = count.get(link, 0) + 1
         specs.append(ContactSpec(f"{link}_contact{count[link] if count[link] > 1 else ''}", link, xyz, r))
     return specs + list(overlay)
+
+
+def contact_tables(path: Path, table: object) -> tuple[ContactSpec, ...]:
+    """The ``[contacts.<name>]`` tables: a link, the point (default the origin) and a radius
+    (default 0); the overlay's and a TOML model's (:mod:`fmugen.model.toml_contacts`)."""
+    def keys(field: str, value: object, allowed: tuple[str, ...] | None) -> dict:
+        if not isinstance(value, dict):
+            raise ModelError(path, field, f"expected a table, got {type(value).__name__}")
+        unknown = sorted(set(value) - set(allowed)) if allowed is not None else []
+        if unknown:
+            raise ModelError(path, f"{field}.{unknown[0]}", f"unknown key (allowed: {', '.join(allowed or ())})")
+        return value
+
+    contacts = []
+    for name, value in keys("contacts", table, None).items():
+        where = f"contacts.{name}"
+        expressions.check_name(path, where, name, set())
+        spec = keys(where, value, ("link", "point", "radius"))
+        if not isinstance(spec.get("link"), str):
+            raise ModelError(path, f"{where}.link", "expected the name of a link")
+        point = spec.get("point", [0, 0, 0])
+        if not isinstance(point, list) or len(point) != 3:
+            raise ModelError(path, f"{where}.point", "expected a list of 3 numbers")
+        xyz = tuple(float(finite_number(path, f"{where}.point[{i}]", v)) for i, v in enumerate(point))
+        radius = float(finite_number(path, f"{where}.radius", spec.get("radius", 0.0)))
+        if radius < 0:
+            raise ModelError(path, f"{where}.radius", f"must be non-negative, got {radius!r}")
+        contacts.append(ContactSpec(name, spec["link"], xyz, radius))  # type: ignore[arg-type]
+    return tuple(contacts)
 
 
 def contact_forces(path: Path, points: Sequence[ContactSpec], host: dict[str, int], pose: dict[str, Frame],

@@ -53,7 +53,7 @@ from ...errors import ModelError
 from ..bounds import finite_number
 from ..data import Experiment
 from ..experiment import START_KEYS, read_experiment
-from .contacts import ContactSpec
+from .contacts import ContactSpec, contact_tables
 from .xml import UrdfRobot
 
 #: Keys of a ``[joints.<name>]`` table.
@@ -64,7 +64,6 @@ _TOP_KEYS = ("joints", "friction", "forces", "contacts", "experiment", "base")
 #: Keys of the ``[base]`` table and their lengths.
 BASE_KEYS = {"position": 3, "rpy": 3, "quaternion": 4, "velocity": 3, "angular_velocity": 3}
 _FORCE_KEYS = ("link", "point", "moment")
-_CONTACT_KEYS = ("link", "point", "radius")
 
 
 @dataclass(frozen=True)
@@ -187,7 +186,7 @@ def read_overlay(path: Path) -> Overlay:
         if "link" not in spec:
             raise ModelError(path, f"{where}.link", "missing required key")
         if not isinstance(spec["link"], str):
-            raise ModelError(path, f"{where}.link", "expected the name of a URDF link")
+            raise ModelError(path, f"{where}.link", "expected the name of a link")
         point = spec.get("point", [0, 0, 0])
         if not isinstance(point, list) or len(point) != 3:
             raise ModelError(path, f"{where}.point", "expected a list of 3 numbers")
@@ -198,25 +197,7 @@ def read_overlay(path: Path) -> Overlay:
         forces.append(ForcePoint(name, spec["link"], xyz, moment))  # type: ignore[arg-type]
     experiment = read_experiment(path, data.get("experiment", {}))
     return Overlay(path, joints, friction, tuple(forces), starts, experiment, _base(path, data.get("base", {})),
-                   _contacts(path, data.get("contacts", {})))
-
-
-def _contacts(path: Path, table: object) -> tuple[ContactSpec, ...]:
-    """The ``[contacts.<name>]`` tables: a link, the point (default the origin) and a radius (default 0)."""
-    contacts = []
-    for name, value in _table(path, "contacts", table).items():
-        where = f"contacts.{name}"
-        expressions.check_name(path, where, name, set())
-        spec = _table(path, where, value, _CONTACT_KEYS)
-        if not isinstance(spec.get("link"), str):
-            raise ModelError(path, f"{where}.link", "expected the name of a URDF link")
-        point = spec.get("point", [0, 0, 0])
-        if not isinstance(point, list) or len(point) != 3:
-            raise ModelError(path, f"{where}.point", "expected a list of 3 numbers")
-        xyz = tuple(_number(path, f"{where}.point[{i}]", v, "any") for i, v in enumerate(point))
-        radius = _number(path, f"{where}.radius", spec.get("radius", 0.0))
-        contacts.append(ContactSpec(name, spec["link"], xyz, radius))  # type: ignore[arg-type]
-    return tuple(contacts)
+                   contact_tables(path, data.get("contacts", {})))
 
 
 def rpy_quaternion(roll: float, pitch: float, yaw: float) -> tuple[float, float, float, float]:
