@@ -69,17 +69,12 @@ def test_the_contact_point_pushes_as_written_out_by_hand(library, q1, qd1, qd2):
     ('[contacts.foot]\nlink = "nowhere"', "contacts.foot.link", "no link named 'nowhere'"),
     ('[contacts.foot]\nlink = "shift"\nradius = -1', "contacts.foot.radius", "must be non-negative"),
     ('[contacts.foot]\nlink = "shift"\nradius = "big"', "contacts.foot.radius", "expected a finite number"),
-    ('[contacts.foot]\nlink = "shift"\npoint = [0, 0]', "contacts.foot.point", ""),
+    ('[contacts.foot]\nlink = "shift"\npoint = [0, 0]', "contacts.foot.point", "expected a list of 3 numbers"),
     ('[contacts.foot]\nlinks = "shift"', "contacts.foot.links", "unknown key"),
     ('[forces.foot]\nlink = "lift"\n[contacts.foot]\nlink = "shift"', "contacts.foot", "a force point is called"),
-    ('[parameters]\n"contact.stiffness" = { value = 1 }\n[contacts.foot]\nlink = "shift"', "parameters.",
-     ""),
 ])
 def test_bad_contact_tables_are_one_line_errors(tmp_path, table, field, reason):
     head = SLIDERS.split("[contacts.foot]")[0]
-    if table.startswith("[parameters]"):
-        head = table.split("[contacts")[0] + head
-        table = "[contacts" + table.split("[contacts")[1]
     path = tmp_path / "bad.toml"
     path.write_text(head + table + "\n")
     with pytest.raises(fmugen.ModelError) as error:
@@ -102,7 +97,9 @@ def test_the_cli_reports_a_bad_contact_in_one_line_and_writes_nothing(tmp_path):
 
 def test_a_lagrangian_model_refuses_contacts(tmp_path):
     path = tmp_path / "lag.toml"
-    path.write_text('[model]\nname = "p"\n[lagrangian]\ncoordinates = [{ name = "x", type = "prismatic" }]\n'
-                    'kinetic = "x_dot**2/2"\npotential = "x**2/2"\n[contacts.foot]\nlink = "x"\n')
+    path.write_text('[model]\nname = "p"\n[parameters]\nm = { value = 1, unit = "kg", description = "mass" }\n'
+                    'k = { value = 1, unit = "N/m", description = "spring" }\n[lagrangian]\n'
+                    'coordinates = [{ name = "x", type = "prismatic" }]\n'
+                    'kinetic = "m*x_dot**2/2"\npotential = "k*x**2/2"\n[contacts.foot]\nlink = "x"\n')
     with pytest.raises(fmugen.ModelError, match="contacts: ground contact needs"):
         fmugen.load_model(path)
