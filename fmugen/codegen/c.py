@@ -75,13 +75,13 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # a floating base has no derivatives or regressor yet: its C is the functions of the tape
+    # a floating base has no derivatives yet: its C is the functions of the tape and the regressors
     tangents = not dyn.floating_base
     functions = (c_functions(dyn, config, prepared)
                  + (derivative_functions(dyn, config, prepared) if config.derivatives and tangents else [])
                  + kinematics_functions(dyn, config, prepared)
                  + contact_functions(dyn, config, prepared)
-                 + (regressor_functions(dyn, config, prepared) if config.regressor and tangents else []))
+                 + (regressor_functions(dyn, config, prepared) if config.regressor else []))
     if config.functions:
         unknown = sorted(set(config.functions) - {f.name for f in functions})
         if unknown:
@@ -189,11 +189,28 @@ def sources(code: CCode) -> list[str]:
     return [main] + sorted(k for k in code.files if k.endswith(".c") and k != main)
 
 
+def stop_files(dyn: Dynamics, config: CConfig) -> dict[str, str]:
+    """``<name>_stops.h/.c`` (``<name>_impact``, on the generated forward dynamics) for a model
+    with impact stops; none otherwise."""
+    coords = dyn.model.coordinates
+    if not any(c.stop == "impact" for c in coords):
+        return {}
+    kv = dyn.nv - len(coords)
+    stops = [dict(v=kv + k, joint=c.name, lower=f"{c.limits.lower:g}", upper=f"{c.limits.upper:g}")
+             for k, c in enumerate(coords) if c.stop == "impact"]
+    context = dict(name=dyn.name, NAME=dyn.name.upper(), real=f"{dyn.name}_real", nv=dyn.nv, stops=stops)
+    return {f"{dyn.name}_stops.h": render("stops.c.j2", header=True, **context),
+            f"{dyn.name}_stops.c": render("stops.c.j2", header=False, **context)}
+
+
 def c_files(dyn: Dynamics, config: CConfig = CConfig()) -> tuple[CCode, dict[str, str]]:
-    """The generated C and the full set of files of the standalone library."""
+    """The generated C and the full set of files of the standalone library (with a model's
+    impact stops also :func:`stop_files`)."""
     code = generate(dyn, config)
     files = dict(code.files)
     files[SUPPORT_HEADER] = (runtime_dir() / SUPPORT_HEADER).read_text(encoding="utf-8")
+    if not config.functions:  # the whole library (an FMU's runtime has its own stops)
+        files.update(stop_files(dyn, config))
     return code, files
 
 

@@ -1,7 +1,7 @@
 """The free-flyer joint at the root: a floating-base tree's results on a tape, in Pinocchio's coordinates.
 
 Input: a :class:`~fmugen.model.Model` whose ``floating_base`` is set. Output: a
-:class:`~fmugen.derive.tape.Program` of M, g, c, inverse and forward dynamics, T, U and the
+:class:`~fmugen.derive.tape.Program` of M, S, g, c, inverse and forward dynamics, T, U and the
 frames' world poses and Jacobians, per entry of the velocity ``v``.
 
 The coordinates are Pinocchio's ``JointModelFreeFlyer`` followed by the joints:
@@ -25,6 +25,19 @@ gravity ``g_b = R^T g`` (the model's gravity is in the world frame):
 * inverse dynamics, c, c + g: Newton-Euler from the base's classical accelerations
   ``alpha = omega_b'``, ``a = v_b' + omega_b x v_b - g_b``; the base's entries are the wrench
   of the base's body plus the roots' forces carried into the base frame.
+* S: the fixed base's recursion (:mod:`fmugen.derive.recursions`: ``S_jk = F_j . Sdot_k + 1/2
+  s_k . (D_j - K_j)``, ``S_kj = 1/2 s_k . (D_j + K_j)`` along each path) with the base's velocity
+  at its root, and the base as a joint of six axes ``e`` fixed in the base frame
+  (``Sdot_e = V_b x e``): its rows and columns are those formulas with ``k = e``, the vectors
+  carried into the base frame, and its 6 x 6 block is ``1/2 e_r . (D_c + K_c)`` with the whole
+  robot's inertia (``F_c = Ic e_c``, ``Fdot_c`` from the rate of ``Ic`` in the base frame) and
+  momentum (``hc``). Those formulas are the vector form of ``S = sum_b J_b^T (I_b Jdot_b + B_b
+  J_b)`` over the bodies, ``B_b m = 1/2 (v x* I m - I (v x m) + m x* I v)`` (Pinocchio's
+  ``computeCoriolisMatrix``, which it equals): ``S v = c`` and ``Mdot = S + S^T``, with ``Mdot``
+  the derivative of ``M`` along ``qdot = configuration_rate(q, v)`` (M depends on the joints'
+  positions alone). The fixed base's Christoffel factorization needs ``v = qdot``, and here
+  ``v`` is a quasi-velocity; of the many ``S`` with both properties this is Pinocchio's, so a
+  controller written against either gets the same matrix.
 * forward dynamics: the articulated-body algorithm with the base as its root (a 6 x 6 solve,
   :class:`~fmugen.derive.articulated.FloatingRoot`).
 * centre of mass and centroidal momentum: ``c = p + R h / m``; the base rows of ``M v`` are the
@@ -39,9 +52,7 @@ gravity ``g_b = R^T g`` (the model's gravity is in the world frame):
   the world frame.
 
 The bodies are not regrouped (the regrouping of :mod:`fmugen.derive.regroup` drops at a root
-what a fixed base cannot move; a floating base would have to take it instead), and the
-Christoffel matrix S is not recorded: what a floating base's S should be in these
-quasi-velocities is a decision left open.
+what a fixed base cannot move; a floating base would have to take it instead).
 """
 from __future__ import annotations
 
@@ -51,8 +62,8 @@ from ..model import Body, Frame, Model, acceleration_symbols
 from .articulated import FloatingRoot, articulated_body, force_input_symbols, representable
 from .newton_euler import accelerations, body_forces, cheaper
 from .recursions import _Tree, force_inputs
-from .spatial import Inertia, ZERO3, add, cross, dot, matvec, record_body, sdot, spin
-from .tape import DeferredOutputs, KinematicFrame, Program
+from .spatial import Inertia, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot, spin
+from .tape import DeferredOutputs, KinematicFrame, Program, Tape
 
 #: Entries of the configuration and of the velocity that the free-flyer joint takes.
 NQ_BASE, NV_BASE = 7, 6
@@ -82,6 +93,13 @@ def configuration_rate(q, v) -> sp.Matrix:
     return sp.Matrix([*position, *quaternion, *v[NV_BASE:]])
 
 
+def _base_axes() -> list:
+    """The free-flyer's six motion axes in the base frame, in the order of ``v`` (linear x y z,
+    then angular x y z), as spatial motion vectors ``(angular, linear)``."""
+    unit = [[sp.S.One if r == k else sp.S.Zero for r in range(3)] for k in range(3)]
+    return [(list(ZERO3), e) for e in unit] + [(e, list(ZERO3)) for e in unit]
+
+
 def _skew_rows(h) -> list:
     return [[0, -h[2], h[1]], [h[2], 0, -h[0]], [-h[1], h[0], 0]]
 
@@ -93,12 +111,14 @@ def _substituted(body: Body, sub) -> Body:
 class _FreeFlyer:
     """The tree of the joints with the base's motion at its root, and the base's own terms."""
 
-    def __init__(self, model: Model, q, qd, qdd, values, force_symbols: list) -> None:
+    def __init__(self, model: Model, q, qd, qdd, values, force_symbols: list, tape: Tape | None = None,
+                 bodies: tuple[Inertia, list[Inertia]] | None = None) -> None:
         self.model, self.q, self.qd, self.qdd = model, q, qd, qdd
         nv = len(qd)
         self.tree = tree = _Tree(model, q[NQ_BASE:], qd[NV_BASE:], qdd[NV_BASE:], values, force_symbols,
                                  regrouped=False,
-                                 varying=(*q[:NQ_BASE], *qd[:NV_BASE], *qdd[:NV_BASE], *force_input_symbols(nv)))
+                                 varying=(*q[:NQ_BASE], *qd[:NV_BASE], *qdd[:NV_BASE], *force_input_symbols(nv)),
+                                 tape=tape, bodies=bodies[1] if bodies is not None else None)
         t = self.t = tree.t
         self.p = list(q[:3])
         self.R = quaternion_rotation(*q[3:7]).applyfunc(t)
@@ -107,7 +127,7 @@ class _FreeFlyer:
         self.v_lin, self.omega = list(qd[0:3]), list(qd[3:6])
         tree.base_velocity = (self.omega, self.v_lin)
         assert model.floating_base is not None
-        self.body = record_body(t, _substituted(model.floating_base.body, tree.sub))
+        self.body = bodies[0] if bodies is not None else record_body(t, _substituted(model.floating_base.body, tree.sub))
         self.roots = [i for i, j in enumerate(tree.joints) if j.parent < 0]
 
     def total_inertia(self) -> Inertia:
@@ -162,6 +182,36 @@ class _FreeFlyer:
             else:
                 n, F = t.vector(add(n, up[0])), t.vector(add(F, up[1]))
         return [*F, *n, *tau]
+
+    def coriolis_matrix(self) -> tuple[dict, list, list, list]:
+        """S per joint pair (the fixed base's recursion with the base's motion at the root),
+        the base's rows ``S_bj`` and columns ``S_jb`` per joint, and its 6 x 6 block (see the
+        module docstring; the base's entries in the order of ``v``: linear, then angular)."""
+        tree, t = self.tree, self.t
+        at_base: list = []
+        Sx = tree.coriolis_matrix(at_base)
+        V = tree.base_velocity
+        axes = _base_axes()
+        rates = [tuple(t.vector(x) for x in cross_motion(V, e)) for e in axes]  # Sdot of the base's axes
+        rows, columns = {}, {}
+        for i, F, P, Q in at_base:
+            rows[i] = [t(sdot(e, Q) / 2) for e in axes]
+            columns[i] = [t(sdot(r, F) + sdot(e, P) / 2) for e, r in zip(axes, rates)]
+        total, rate, hc = self.total_inertia(), Inertia.zero(), self.body.times(t, V)
+        for i in self.roots:
+            rate = rate + tree.rate_up(i)
+            up = tree.maps[i].force_up(tree.hc[i])
+            hc = (t.vector(add(hc[0], up[0])), t.vector(add(hc[1], up[1])))
+        rate = rate.recorded(t)
+        block = [[sp.S.Zero] * NV_BASE for _ in range(NV_BASE)]
+        for c, (e, r) in enumerate(zip(axes, rates)):
+            F = total.times(t, e)
+            D = [add(a, b) for a, b in zip(rate.times(t, e), cross_force(V, F))]
+            K = [add(a, b) for a, b in zip(cross_force(e, hc), total.times(t, r))]
+            Q = tuple(t.vector(add(a, b)) for a, b in zip(D, K))
+            for k, f in enumerate(axes):
+                block[k][c] = t(sdot(f, Q) / 2)
+        return Sx, rows, columns, block
 
     def world_frames(self) -> list[tuple[str, sp.Matrix, sp.Matrix, list, dict]]:
         """Every kinematic frame: name, world rotation and origin, its Jacobian's six base columns
@@ -276,10 +326,26 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
                 for c, rotor in enumerate(rotors):
                     vec[NV_BASE + c] += rotor * qdd[NV_BASE + c]
             vecs[name] = vec.applyfunc(t)
+        vecs["S"] = coriolis_matrix()
         return vecs
 
+    def coriolis_matrix() -> sp.Matrix:
+        """S (NV x NV), recorded after the Newton-Euler vectors (whose entries keep their numbers)."""
+        Sx, rows, columns, block = ff.coriolis_matrix()
+        S = sp.zeros(nv, nv)
+        S[:NV_BASE, :NV_BASE] = sp.Matrix(block)
+        for i, j in enumerate(joints):
+            c = NV_BASE + j.coordinate
+            for r in range(NV_BASE):
+                S[r, c] += mult[i] * rows[i][r]
+                S[c, r] += mult[i] * columns[i][r]
+        for (i, k), val in Sx.items():
+            S[NV_BASE + joints[i].coordinate, NV_BASE + joints[k].coordinate] += mult[i] * mult[k] * val
+        return S.applyfunc(t)
+
     outputs.update(_centroidal(ff, total, outputs["M"], qd))
-    outputs = DeferredOutputs(outputs, ("tau", "cg", "c"), newton_euler)
+    outputs = DeferredOutputs(outputs, ("tau", "cg", "c", "S"), newton_euler)
+
     def velocity(name: str) -> list:
         """A frame's origin's velocity in the world: the base frame's of the recursions, turned by R."""
         return t.vector(matvec(ff.R, tree.frame_velocity(name)))
@@ -298,6 +364,20 @@ def _centroidal(ff: _FreeFlyer, total: Inertia, M: sp.Matrix, qd) -> dict[str, s
     about_com = t.vector([a - b for a, b in zip(angular, cross(c, linear))])
     momentum = [*t.vector(matvec(R, linear)), *t.vector(matvec(R, about_com))]
     return {"com": sp.Matrix(com), "momentum": sp.Matrix(momentum)}
+
+
+def regressor_forces(model: Model, q, qd, qdd, values: dict | None, tape: Tape, base: Inertia,
+                     bodies: list[Inertia]) -> list:
+    """The inverse dynamics (NV, at ``fext = 0``, without rotors and friction) recorded on
+    ``tape`` with the given inertias of the base (``base``, in its frame) and of the joints'
+    links (in their joint frames): the regressor's, whose inertias are symbols."""
+    ff = _FreeFlyer(model, q, qd, qdd, values, [], tape, (base, bodies))
+    ff.tree.velocities()
+    per = ff.newton_euler(True, True)
+    tau = list(per[:NV_BASE]) + [sp.S.Zero] * (len(qd) - NV_BASE)
+    for i, j in enumerate(ff.tree.joints):
+        tau[NV_BASE + j.coordinate] += j.multiplier * per[NV_BASE + i]
+    return [tape(e) for e in tau]
 
 
 def _external(ff: _FreeFlyer, frames: list, symbols: list, nv: int) -> sp.Matrix:
@@ -329,4 +409,4 @@ def _kinematic_frames(ff: _FreeFlyer, frames: list, nv: int) -> tuple[KinematicF
     return tuple(out)
 
 
-__all__ = ["NQ_BASE", "NV_BASE", "free_flyer_program", "quaternion_rotation"]
+__all__ = ["NQ_BASE", "NV_BASE", "free_flyer_program", "quaternion_rotation", "regressor_forces"]
