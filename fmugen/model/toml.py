@@ -355,8 +355,7 @@ def read_toml_model(path: Path) -> Model:
     """Read and validate a TOML model file (see docs/model-files.md)."""
     reader = _Reader(path)
     data = load_toml(path)
-    reader.check_keys("", data, {"model", "parameters", "links", "lagrangian", "forces", "contacts", "experiment",
-                                 "base"}, {"model"})
+    reader.check_keys("", data, {"model", "parameters", "links", "lagrangian", "forces", "contacts", "experiment", "base"}, {"model"})
     head = reader.check_keys("model", data["model"], _MODEL_KEYS)
     name = head.get("name", path.stem)
     if not is_identifier(name):
