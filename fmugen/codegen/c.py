@@ -81,14 +81,12 @@ def generate(dyn: Dynamics, config: CConfig = CConfig()) -> CCode:
     params = dyn.parameters
     nf = len(dyn.inputs)
     prepared = Prepared([dyn.program.tape])
-    # the derivatives have no contact terms yet (derive/contact.py), so a model with contacts has none
-
     def asked(group: tuple[str, ...]) -> bool:  # a group not asked for is not generated at all
         return not config.functions or bool(set(group) & set(config.functions))
 
     functions = (c_functions(dyn, config, prepared)
                  + (derivative_functions(dyn, config, prepared)
-                    if config.derivatives and not dyn.model.contacts and asked(DERIVATIVE_FUNCTIONS) else [])
+                    if config.derivatives and asked(DERIVATIVE_FUNCTIONS) else [])
                  + kinematics_functions(dyn, config, prepared)
                  + contact_functions(dyn, config, prepared)
                  + (regressor_functions(dyn, config, prepared)

@@ -85,12 +85,14 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         M = out["M"]
         first = [M[r, s] for r in range(n) for s in range(r, n)] + list(rhs)
         first_order = tape.closure(first)
-        tangents = [-J.dtau_dq[k, i] for k in range(n) for i in range(nd)] + [-J.dtau_dqd[k, i] for k, i in cells]
+        # d rhs / d x at fixed qdd: -d tau / d x, and the contact forces' J^T f (zero without contacts)
+        d_q, d_qd = J.dQc_dq - J.dtau_dq, J.dQc_dqd - J.dtau_dqd
+        tangents = [d_q[k, i] for k in range(n) for i in range(nd)] + [d_qd[k, i] for k, i in cells]
         tape_ops = tape.operations(first + tangents + list(J.dQe_dF), hoisted)
         body = entry_lines(tape, first_order, fd_printer, first, tape_ops)
         outputs = (
-            ("dqdd_dq", nd, lambda c: lambda k: -J.dtau_dq[k, c]),
-            ("dqdd_dqd", n, lambda c: lambda k: -J.dtau_dqd[k, c]),
+            ("dqdd_dq", nd, lambda c: lambda k: d_q[k, c]),
+            ("dqdd_dqd", n, lambda c: lambda k: d_qd[k, c]),
             ("dqdd_du", nu, lambda c: (lambda k: 1 if k == c else 0) if c < n else (lambda k: J.dQe_dF[k, c - n])),
         )
         seen = set(first_order)
@@ -142,7 +144,8 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
             "forward_dynamics_derivatives",
             "d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x " + str(nu) + ") of the forward dynamics"
             + (f", u holding the {n} generalized forces and then the {nf} external force components" if nf else "")
-            + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1"
+            + ", row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics"
+            + (" plus M^-1 d (J^T f) / d x of the contact forces" if dyn.model.contacts else "") + ", d qdd / d u = M^-1"
             + (" [I, J^T]" if nf else "") + (" (the op count includes the unrolled Cholesky solves)"
                                               if n <= config.unrolled_max else
                                               " (the op count includes the tree-sparse Cholesky solves' loops)") + space,
@@ -158,7 +161,9 @@ def derivative_functions(dyn: Dynamics, config: CConfig = CConfig(),
         "gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g)" + space,
         ("p", "q", "qd", "dT_dq", "dT_dqd", "dU_dq"), ("dT_dq", "dT_dqd", "dU_dq"), energy_picked,
         printer) if wanted("energy_derivatives") else None
-    if not config.lagrangian_derivatives or not wanted("lagrangian_derivatives") or dyn.floating_base:
+    # (neither a floating base's nor with contacts: the symplectic integrator's phi has no contact forces)
+    if not config.lagrangian_derivatives or not wanted("lagrangian_derivatives") or dyn.floating_base \
+            or dyn.model.contacts:
         return [f for f in (inverse, forward, energy) if f is not None]
     L = lagrangian_derivatives(dyn)
     lagrangian_picked = [(f"phi[{k}]", L.phi[k]) for k in range(n)]

@@ -94,7 +94,12 @@ class Jacobians:
     dQe_dF
         ``d (J^T F) / d F`` (n x number of force inputs): the transposed force Jacobians.
     dT_dq, dT_dqd, dU_dq
-        Gradients of the kinetic and potential energy (n x 1; in q as many as dtau_dq's columns).
+        Gradients of the kinetic and potential energy (n x 1; in q as many as dtau_dq's columns;
+        U with the contacts' elastic energy).
+    dQc_dq, dQc_dqd
+        ``d (J^T f) / d q`` and ``d / d qd`` of the ground contact forces ``f(q, qd)`` (n rows, as
+        many columns as dtau_dq and dtau_dqd; zero without contact points): forward dynamics has
+        ``M qdd = rhs + J^T f``, inverse dynamics (as the generated ``inverse_dynamics``) leaves them out.
     """
 
     dtau_dq: sp.Matrix
@@ -103,6 +108,8 @@ class Jacobians:
     dT_dq: sp.Matrix
     dT_dqd: sp.Matrix
     dU_dq: sp.Matrix
+    dQc_dq: sp.Matrix
+    dQc_dqd: sp.Matrix
 
 
 def friction_force(dyn: Dynamics) -> sp.Matrix:
@@ -124,7 +131,8 @@ def forward_dynamics_rhs(dyn: Dynamics) -> sp.Matrix:
     out = dyn.program.outputs
     u = sp.Matrix(force_input_symbols(dyn.nv))
     Qe = out["Q_ext"] if dyn.inputs else sp.zeros(dyn.nv, 1)
-    return u + friction_force(dyn) + Qe - out["cg"]
+    rhs = u + friction_force(dyn) + Qe - out["cg"]
+    return rhs + out["Q_contact"] if "Q_contact" in out else rhs
 
 
 #: Recording the tangents appends to the derivation's tape: one thread at a time (a library and
@@ -185,20 +193,23 @@ def _jacobians(dyn: Dynamics, configuration: bool) -> Jacobians:
     tau = list(inverse_dynamics_vector(dyn))
     T, U = out["T"][0], out["U"][0]
     directions = q_directions(dyn, configuration)
-    cols_q = [tangents.derivatives([*tau, T, U], x) for x in directions]
-    if dyn.model.lagrangian is None and dyn.model.links and "S" in out:
-        # a kinematic tree: tau = M qdd + S qd + g + f - J^T F with the Christoffel S, so
+    Qc = list(out["Q_contact"]) if "Q_contact" in out else []
+    cols_q = [tangents.derivatives([*tau, T, U, *Qc], x) for x in directions]
+    if dyn.model.lagrangian is None and dyn.model.links and not dyn.floating_base:
+        # a fixed kinematic tree: tau = M qdd + S qd + g + f - J^T F with the Christoffel S, so
         # d(S qd)/dqd = 2 S (the Christoffel symbols are symmetric); only the friction f = -Q
-        # (and T) need tangents in qd. About half the work of differentiating the recursion.
+        # (and T) need tangents in qd. About half the work of differentiating the recursion. (A
+        # floating base's S, Pinocchio's Coriolis matrix in the base-frame velocity, has no such
+        # symmetry: its tangents in v are taken of the recursion.)
         t = dyn.program.tape
         S = out["S"]
         friction = [-e for e in dyn.Q]
         cols_qd = []
         for i, x in enumerate(dyn.qd):
-            d = tangents.derivatives([*friction, T], x)
-            cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + [d[n]])
+            d = tangents.derivatives([*friction, T, *Qc], x)
+            cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + d[n:])
     else:
-        cols_qd = [tangents.derivatives([*tau, T], x) for x in dyn.qd]
+        cols_qd = [tangents.derivatives([*tau, T, *Qc], x) for x in dyn.qd]
     Qe = list(out["Q_ext"]) if dyn.inputs else []
     cols_F = [tangents.derivatives(Qe, w) for w in dyn.inputs]
     nd = len(directions)
@@ -209,16 +220,18 @@ def _jacobians(dyn: Dynamics, configuration: bool) -> Jacobians:
         dT_dq=sp.Matrix([cols_q[i][n] for i in range(nd)]),
         dT_dqd=sp.Matrix([cols_qd[i][n] for i in range(n)]),
         dU_dq=sp.Matrix([cols_q[i][n + 1] for i in range(nd)]),
+        dQc_dq=sp.Matrix(n, nd, lambda k, i: cols_q[i][n + 2 + k] if Qc else 0),
+        dQc_dqd=sp.Matrix(n, n, lambda k, i: cols_qd[i][n + 1 + k] if Qc else 0),
     )
 
 
 def energy_gradients(dyn: Dynamics, J: Jacobians) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
     """``(dT/dq, dT/dqd = M qd, dU/dq = g)``: a tree's from its velocity recursion (O(n) entries:
-    :func:`~fmugen.derive.recursions.kinetic_gradient`, recorded after ``J``'s tangents), any
+    :func:`~fmugen.derive.tree_results.kinetic_gradient`, recorded after ``J``'s tangents), any
     other model's from the tangents in ``J`` (O(n) entries per coordinate)."""
     out = dyn.program.outputs
-    if "T_q" in out:
-        return out["T_q"], out["p"], out["g"]
+    if "T_q" in out:  # (U has the contacts' elastic energy too, which g leaves out)
+        return out["T_q"], out["p"], J.dU_dq if dyn.model.contacts else out["g"]
     return J.dT_dq, J.dT_dqd, J.dU_dq
 
 

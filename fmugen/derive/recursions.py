@@ -44,14 +44,14 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..errors import DerivationError
 from ..model import Body, Frame, Model, acceleration_symbols
 from .articulated import articulated_body, force_input_symbols, representable
 from .joints import joint_tree, snapped
 from .newton_euler import accelerations, body_forces, cheaper
 from .regroup import regroup
 from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot
-from .tape import DeferredOutputs, KinematicFrame, Program, Tape
+from .tape import DeferredOutputs, Program, Tape
+from .tree_results import kinematic_frames, kinetic_gradient
 
 
 def _sum(t: Tape, a: Spatial, b: Spatial, sign: int = 1) -> Spatial:
@@ -252,6 +252,25 @@ class _Tree:
         R, o = self.R[link], self.o[link]
         return (R * local.rotation).applyfunc(t), (o + R * local.translation).applyfunc(t)
 
+    def velocity(self, link: int, frame) -> list:
+        """The velocity (base-frame components) of the origin of a frame given in a link's frame
+        (-1: the base), from the link's spatial velocity of :meth:`velocities`: ``R_i (u_i + w_i x r)``
+        with ``r`` the point in the joint frame (a few entries on top of the recursion's, where a
+        Jacobian would take a column per joint on the path and a product with the velocity)."""
+        t = self.t
+        r = [self.sub(x) for x in frame.translation]
+        if link < 0:
+            w, u = self.base_velocity
+            return t.vector(add(u, cross(w, r)))
+        local = snapped(self.joints[link].to_link.then(Frame(sp.eye(3), sp.Matrix(r))))
+        w, u = self.v[link]
+        return t.vector(matvec(self.R[link], t.vector(add(u, cross(w, list(local.translation))))))
+
+    def frame_velocity(self, name: str) -> list:
+        """:meth:`velocity` of the model's kinematic frame ``name``."""
+        frame = next(f for f in self.model.kinematic_frames() if f.name == name)
+        return self.velocity(frame.link, frame.pose)
+
     def jacobian(self, link: int, x: sp.Matrix) -> dict[int, tuple[list, list]]:
         """The columns of the Jacobian of a point ``x`` (base frame) fixed to ``link``, per joint
         on its path to the root: angular velocity ``z_j`` (revolute) and the velocity of the point,
@@ -387,34 +406,4 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
 
     outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler,
                               later=((("T_q", "p"), kinetic_gradients),))
-    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(tree, n))
-
-
-def kinetic_gradient(tree: _Tree) -> tuple[list, list]:
-    """``dT/dx_j`` and ``dT/dxd_j`` per joint, each one pairing of the composite momentum.
-
-    Turning joint ``j`` turns its subtree about ``s_j`` and leaves its parent's velocity ``v_p``
-    behind; the subtree's rotation cancels in ``T``, which leaves ``dT/dx_j = hc_j . (v_p x s_j)
-    = Sdot_j . hc_j`` (``v_j - v_p`` is along ``s_j``) and ``dT/dxd_j = s_j . hc_j`` (``M xd``):
-    O(1) per joint after the velocity recursion, where forward-mode tangents of T cost O(n) each.
-    """
-    t = tree.t
-    joints = range(len(tree.joints))
-    return [t(sdot(tree.sdot[i], tree.hc[i])) for i in joints], [t(sdot(tree.maps[i].axis, tree.hc[i])) for i in joints]
-
-
-def _kinematic_frames(tree: _Tree, n: int) -> tuple[KinematicFrame, ...]:
-    """The frames' poses and their Jacobians in the coordinates (``J_q = J_x N``)."""
-    frames, seen = [], set()
-    for name, R, x, columns in tree.frames():
-        if name in seen:
-            raise DerivationError(f"{tree.model.source}: two kinematic frames are called {name!r} "
-                                  "(a force point named as a link?): rename the force point")
-        seen.add(name)
-        J = sp.zeros(6, n)
-        for i, (w, v) in columns.items():
-            joint = tree.joints[i]
-            for r, value in enumerate([*w, *v]):
-                J[r, joint.coordinate] += joint.multiplier * value
-        frames.append(KinematicFrame(name, R, x, J.applyfunc(tree.t)))
-    return tuple(frames)
+    return Program(t, outputs, qdd, tuple(force_symbols), kinematic_frames(tree, n), tree.frame_velocity)

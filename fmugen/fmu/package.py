@@ -65,12 +65,12 @@ def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
     whatever the size (their code grows as n^2: the symplectic integrator's second derivatives
     from the velocity recursion, derive/recursions.py; the solves of forward dynamics' by loops
     above ``CConfig.unrolled_max`` coordinates, codegen/solve.py; build times: bench/RESULTS.md,
-    "Derivatives at scale"). With contact points there are none yet: their FMU is built without
-    them, and ``derivatives=True`` is a :class:`BuildError`."""
-    if dyn.model.contacts:  # (the derivative functions have no contact terms yet: derive/contact.py)
+    "Derivatives at scale"). With contact points there are none yet (the symplectic integrator's
+    phi has no contact forces): their FMU is built without them, and ``derivatives=True`` is a :class:`BuildError`."""
+    if dyn.model.contacts:  # (the symplectic integrator's phi has no contact forces: codegen/derivatives.py)
         if derivatives:
-            raise BuildError(f"{dyn.name}: exact derivatives with contact points are not available yet; "
-                             "build without --derivatives")
+            raise BuildError(f"{dyn.name}: an FMU with contact points has no exact derivatives yet (its C library "
+                             "has them: fmugen c); build without --derivatives")
         return False
     return True if derivatives is None else bool(derivatives)
 
