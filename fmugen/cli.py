@@ -57,9 +57,12 @@ def _model_arguments(parser: argparse.ArgumentParser) -> None:
         "--parameters", type=Path, metavar="TOML",
         help="new parameter values: a [parameters] table of name = number (fmugen identify -o)"),
         parser.add_argument(
-            "--joint-stops", nargs="?", const="impact", choices=("impact", "penalty"), metavar="MODE",
-            help="the joints' position limits act as stops: impact (default; velocity jumps, events) or penalty "
-                 "(a spring-damper beyond the limit); a joint's own stop key overrides it"),
+            "--joint-stops", dest="joint_stops", action="store_const", const="impact",
+            help="the joints' position limits act as impact stops (velocity jumps, events); a joint's own stop "
+                 "key overrides it"),
+        parser.add_argument(
+            "--penalty-stops", dest="joint_stops", action="store_const", const="penalty",
+            help="the joints' position limits act as penalty stops (a spring-damper beyond the limit, no events)"),
         parser.add_argument("--clip-effort", action="store_true",
                             help="limit each generalized force to its joint's effort limit (output u_applied[k])")]
     urdf = parser.add_argument_group("URDF options")
