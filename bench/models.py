@@ -1,12 +1,15 @@
 """The benchmark models: bundled TOML models, URDF robots, and spatial N-link chains.
 
-Input: a model name (``double_pendulum``, ``puma560``, ``ur5``, ``panda``, ``chain<N>``, ``g1``).
+Input: a model name (``double_pendulum``, ``puma560``, ``ur5``, ``panda``, ``chain<N>``, ``g1``,
+``g1_floating``, ``anymal_b``).
 Output: a :class:`fmugen.Model`. UR5 and Panda come from ``tests/data/*.urdf`` through the URDF
 reader (Panda with the fingers locked at 0); ``ur5_standin`` and ``panda_standin`` (also used
 when a checkout has no URDF reader) are built here with the same joint placements (URDF
 convention: fixed origin, then the motion) and nominal inertias, every inertial parameter
 declared. ``g1`` is the Unitree G1 humanoid with hands of example-robot-data
-(``g1_29dof_with_hand_rev_1_0.urdf``, 43 revolute joints; its floating base is read as fixed).
+(``g1_29dof_with_hand_rev_1_0.urdf``, 43 revolute joints; its floating base is read as fixed),
+``g1_floating`` the same with its floating base (Pinocchio's free-flyer), ``anymal_b`` the
+quadruped of ``tests/data/anymal_b.urdf`` with its floating base.
 """
 from __future__ import annotations
 
@@ -100,6 +103,11 @@ def load(name: str) -> Model:
             except fmugen.ModelError:
                 pass
         return _serial(name, PANDA, True) if name.startswith("panda") else _serial(name, UR5, False)
+    if name == "anymal_b":
+        return fmugen.load_model(ROOT / "tests" / "data" / "anymal_b.urdf", floating_base=True)
+    if name == "g1_floating":
+        return fmugen.load_model(example_robot_data() / "g1_description" / "urdf" / "g1_29dof_with_hand_rev_1_0.urdf",
+                                 floating_base=True)
     if name == "g1":
         return fmugen.load_model(example_robot_data() / "g1_description" / "urdf" / "g1_29dof_with_hand_rev_1_0.urdf")
     return fmugen.load_model(ROOT / "models" / f"{name}.toml")
@@ -117,5 +125,7 @@ def example_robot_data() -> Path:
 
 
 def source(model: Model) -> str:
-    """Where a benchmark model came from: its file, or ``stand-in``."""
-    return "stand-in" if model.description.endswith("(benchmark stand-in)") else Path(model.source).name
+    """Where a benchmark model came from: its file (and ``floating base`` if it has one), or ``stand-in``."""
+    if model.description.endswith("(benchmark stand-in)"):
+        return "stand-in"
+    return Path(model.source).name + (", floating base" if model.floating_base is not None else "")

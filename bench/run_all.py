@@ -29,6 +29,7 @@ BENCHMARKS = (
     ("fmu", "fmu.py"),
     ("embedded", "embedded.py"),
     ("corpus", "corpus.py"),
+    ("corpus_floating", "corpus_floating.py"),
     ("importer_jacobian", "importer_jacobian.py"),
     ("sweep", "sweep.py"),
     ("symplectic", "symplectic.py"),

@@ -4,6 +4,8 @@
 // FD) or "derivatives" (their derivatives and the regressors, derivatives.hpp). MODEL.txt (written by bench/runtime/run.py)
 // holds the model as Pinocchio joints and inertias; the generated functions of each fmugen
 // variant and Pinocchio's CasADi-generated functions come linked in through glue.c (variants.h).
+// A model may start with a free-flyer (a floating base): q then has model.nq entries, its
+// quaternion drawn uniformly on the unit sphere; a variant whose S is NULL has no S task.
 // This file does not depend on the model, so it is compiled once. Every (function,
 // implementation) pair is timed in each round, in a shuffled order, one pass over all states
 // per round. Prints, per pair, the median time per call in microseconds over the rounds, the
@@ -85,11 +87,18 @@ int main(int argc, char **argv)
 
     std::mt19937 rng(42);
     std::uniform_real_distribution<double> angle(-3.14159, 3.14159), rate(-2.0, 2.0), acc(-3.0, 3.0);
+    std::normal_distribution<double> normal;
     std::vector<Eigen::VectorXd> q(n_states), v(n_states), a(n_states), tau(n_states);
     for (int i = 0; i < n_states; ++i) {
-        q[i].resize(n); v[i].resize(n); a[i].resize(n); tau[i].resize(n);
+        q[i].resize(model.nq); v[i].resize(n); a[i].resize(n); tau[i].resize(n);
+        for (int k = 0; k < model.nq; ++k) q[i][k] = angle(rng);
+        for (int j = 1; j < model.njoints; ++j) {
+            if (model.joints[j].nq() != 7) continue;  // a free-flyer: position, unit quaternion (x y z w)
+            Eigen::Vector4d quat(normal(rng), normal(rng), normal(rng), normal(rng));
+            q[i].segment<4>(model.joints[j].idx_q() + 3) = quat.normalized();
+        }
         for (int k = 0; k < n; ++k) {
-            q[i][k] = angle(rng); v[i][k] = rate(rng); a[i][k] = acc(rng); tau[i][k] = 10 * acc(rng);
+            v[i][k] = rate(rng); a[i][k] = acc(rng); tau[i][k] = 10 * acc(rng);
         }
     }
     std::vector<double> out(n * n), ref(n * n);
@@ -187,17 +196,19 @@ int main(int argc, char **argv)
         var.defaults(params[vi].data());
         var.prepare(params[vi].data());
         double *P = params[vi].data();
-        double dM = 0, dS = 0, dg = 0, dID = 0, dFD = 0, eFD = 0;
+        double dM = 0, dS = var.S ? 0 : -1, dg = 0, dID = 0, dFD = 0, eFD = 0;  // var.S NULL: not generated
         for (int i = 0; i < n_check; ++i) {
             pin::crba(model, data, q[i]);
             data.M.triangularView<Eigen::StrictlyLower>() = data.M.transpose().triangularView<Eigen::StrictlyLower>();
             var.M(P, q[i].data(), out.data());
             Eigen::MatrixXd Mt = data.M.transpose();  // row-major view
             dM = std::max(dM, rel_diff(out.data(), Mt.data(), n * n));
-            pin::computeCoriolisMatrix(model, data, q[i], v[i]);
-            Eigen::MatrixXd Ct = data.C.transpose();
-            var.S(P, q[i].data(), v[i].data(), out.data());
-            dS = std::max(dS, rel_diff(out.data(), Ct.data(), n * n));
+            if (var.S) {
+                pin::computeCoriolisMatrix(model, data, q[i], v[i]);
+                Eigen::MatrixXd Ct = data.C.transpose();
+                var.S(P, q[i].data(), v[i].data(), out.data());
+                dS = std::max(dS, rel_diff(out.data(), Ct.data(), n * n));
+            }
             pin::computeGeneralizedGravity(model, data, q[i]);
             var.g(P, q[i].data(), out.data());
             dg = std::max(dg, rel_diff(out.data(), data.g.data(), n));
@@ -216,7 +227,7 @@ int main(int argc, char **argv)
             eFD = std::max(eFD, fd_error(i, out.data(), f.data()));
         }
         tasks.push_back({"M", var.name, [&, P, var](int i) { var.M(P, q[i].data(), out.data()); sink = out[0]; }, {}, dM, -1});
-        tasks.push_back({"S", var.name, [&, P, var](int i) { var.S(P, q[i].data(), v[i].data(), out.data()); sink = out[0]; }, {}, dS, -1});
+        if (var.S) tasks.push_back({"S", var.name, [&, P, var](int i) { var.S(P, q[i].data(), v[i].data(), out.data()); sink = out[0]; }, {}, dS, -1});
         tasks.push_back({"g", var.name, [&, P, var](int i) { var.g(P, q[i].data(), out.data()); sink = out[0]; }, {}, dg, -1});
         tasks.push_back({"ID", var.name, [&, P, var](int i) { var.ID(P, q[i].data(), v[i].data(), a[i].data(), out.data()); sink = out[0]; }, {}, dID, -1});
         tasks.push_back({"FD", var.name, [&, P, var](int i) { var.FD(P, q[i].data(), v[i].data(), tau[i].data(), out.data()); sink = out[0]; }, {}, dFD, eFD});

@@ -4,7 +4,8 @@
 //
 // Usage: casadi_gen MODEL.txt OUT.c PREFIX CSE(0|1). MODEL.txt is bench/runtime/run.py's model
 // (the format bench.cpp reads). Writes OUT.c with five functions in CasADi's calling convention
-// (PREFIX_M, PREFIX_S, PREFIX_g, PREFIX_ID, PREFIX_FD and their PREFIX_*_work):
+// (PREFIX_M, PREFIX_S, PREFIX_g, PREFIX_ID, PREFIX_FD and their PREFIX_*_work; q has model.nq
+// entries, the quaternion of a free-flyer as stored, not normalised):
 //   M  = crba(q), symmetrised          (column-major n x n)
 //   S  = computeCoriolisMatrix(q, v)   (column-major n x n)
 //   g  = computeGeneralizedGravity(q)
@@ -49,14 +50,16 @@ int main(int argc, char **argv)
     if (!read_model_text(argv[1], model)) {
         return 2;
     }
-    const int n = model.nv;
+    const int n = model.nv, nq = model.nq;  // nq = n + 1 with a free-flyer (its quaternion)
 
     typedef pin::ModelTpl<SX> ADModel;
     typedef ADModel::Data ADData;
     ADModel ad_model = model.cast<SX>();
-    SX cq = SX::sym("q", n), cv = SX::sym("v", n), ca = SX::sym("a", n);
-    ADModel::ConfigVectorType q(n), v(n), a(n);
-    for (int k = 0; k < n; ++k) { q[k] = cq(k); v[k] = cv(k); a[k] = ca(k); }
+    SX cq = SX::sym("q", nq), cv = SX::sym("v", n), ca = SX::sym("a", n);
+    ADModel::ConfigVectorType q(nq);
+    ADModel::TangentVectorType v(n), a(n);
+    for (int k = 0; k < nq; ++k) q[k] = cq(k);
+    for (int k = 0; k < n; ++k) { v[k] = cv(k); a[k] = ca(k); }
 
     casadi::Dict opts;
     if (cse) opts["cse"] = true;

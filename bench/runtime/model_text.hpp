@@ -1,7 +1,8 @@
 // model_text.hpp - the model text that bench/runtime/run.py writes (model.txt) read into a
 // Pinocchio model, for bench.cpp and casadi_gen.cpp. Per joint: parent kind R(9, row-major)
 // p(3) mass com(3) Ic(xx yy zz xy xz yz) armature; then the gravity vector. kind 0 is a
-// revolute joint about z (RZ), 1 a prismatic one along z (PZ).
+// revolute joint about z (RZ), 1 a prismatic one along z (PZ), 2 a free-flyer (a floating base:
+// the first line, parent -1, its body the base's; its armature is ignored).
 #ifndef FMUGEN_BENCH_MODEL_TEXT_HPP
 #define FMUGEN_BENCH_MODEL_TEXT_HPP
 
@@ -36,7 +37,8 @@ inline bool read_model_text(const char *path, pinocchio::Model &model)
         std::string name = "j" + std::to_string(j);
         pinocchio::JointIndex id =
             kind == 0 ? model.addJoint(parent + 1, pinocchio::JointModelRZ(), placement, name)
-                      : model.addJoint(parent + 1, pinocchio::JointModelPZ(), placement, name);
+            : kind == 1 ? model.addJoint(parent + 1, pinocchio::JointModelPZ(), placement, name)
+                        : model.addJoint(parent + 1, pinocchio::JointModelFreeFlyer(), placement, name);
         Eigen::Matrix3d I;
         I << ic[0], ic[3], ic[4], ic[3], ic[1], ic[5], ic[4], ic[5], ic[2];
         model.appendBodyToJoint(id, pinocchio::Inertia(m, Eigen::Vector3d(c[0], c[1], c[2]), I));
@@ -47,7 +49,8 @@ inline bool read_model_text(const char *path, pinocchio::Model &model)
         std::fprintf(stderr, "%s: cannot read the model\n", path);
         return false;
     }
-    for (int j = 0; j < nj; ++j) model.armature[j] = armature[j];
+    for (int j = 0; j < nj; ++j)
+        if (model.joints[j + 1].nv() == 1) model.armature[model.joints[j + 1].idx_v()] = armature[j];
     model.gravity.linear(Eigen::Vector3d(gravity[0], gravity[1], gravity[2]));
     return true;
 }
