@@ -47,13 +47,6 @@
  * solver.max_step), so the term adds no stiffness. */
 #define FMUGEN_QUATERNION_GAIN 10.0
 #endif
-/* The symplectic integrator needs the exact derivatives and a fixed base (its Newton step is in
- * q and dq/dt = qd; a floating base's config leaves the item out of solver.integrator). */
-#if FMUGEN_DERIVATIVES && !defined(FMUGEN_NV)
-#define FMUGEN_SYMPLECTIC 1
-#else
-#define FMUGEN_SYMPLECTIC 0
-#endif
 /* Stages of the symplectic integrator's Gauss-Legendre collocation (2: order
  * 4, 3: order 6) and its workspace in doubles: the s n x s n Newton Jacobian
  * and four n x n stage matrices (fmugen_symplectic.c). */

@@ -169,3 +169,18 @@ def contact_law(law: dict[str, float], depth: float, velocity) -> np.ndarray:
         mu = mu_d
     tangential = -mu * fn * velocity[:2] / speed if speed > 0 else np.zeros(2)
     return np.array([*tangential, fn])
+
+
+_ARM_INERTIAL = ('<inertial><origin xyz="0 0 -0.2"/><mass value="1.2"/>'
+                 '<inertia ixx="0.02" iyy="0.02" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial>')
+#: A fixed-base arm for the contact derivatives: yaw, then two pitch joints, links 0.4 m long
+#: hanging down; a contact point at the tip
+CONTACT_ARM = "\n".join([
+    '<link name="base"/>', link("l1", _ARM_INERTIAL), link("l2", _ARM_INERTIAL), link("l3", _ARM_INERTIAL),
+    joint("yaw", "base", "l1", extra='<axis xyz="0 0 1"/>'),
+    joint("pitch1", "l1", "l2", extra='<origin xyz="0 0 -0.4"/><axis xyz="0 1 0"/>'),
+    joint("pitch2", "l2", "l3", extra='<origin xyz="0 0 -0.4"/><axis xyz="0 1 0"/>'),
+])
+#: A contact law stiff and rough enough for every friction piece at small speeds.
+CONTACT_LAW = {"contact.stiffness": 2e4, "contact.dissipation": 0.5, "contact.static_friction": 0.9,
+               "contact.dynamic_friction": 0.6, "contact.stiction_velocity": 0.1}

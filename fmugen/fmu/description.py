@@ -14,8 +14,7 @@ from ..derive import Dynamics
 from ..model.units import parse_unit
 from ..resources import render
 from .capabilities import FMI_VERSIONS, capability_attributes
-from .variables import (INTEGRATORS, LOG_CATEGORIES, QUATERNION, SOLVER_RANGES, Variable, dependencies, integrators,
-                        slots)
+from .variables import (INTEGRATORS, LOG_CATEGORIES, QUATERNION, SOLVER_RANGES, Variable, dependencies, integrators, slots, symplectic_possible)
 
 #: The generated header that gives the runtime its model (see templates/model_config.h.j2).
 CONFIG_HEADER = "fmugen_model_config.h"
@@ -74,8 +73,9 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivat
         n_contacts=len(dyn.model.contacts),
         slots=list(slots(table).items()),
         derivatives=derivatives,
-        integrators=[i._asdict() for i in integrators(derivatives, dyn.floating_base)],
-        left_out=left_out(derivatives, dyn.floating_base),
+        integrators=[i._asdict() for i in integrators(derivatives, symplectic_possible(dyn))],
+        left_out=left_out(derivatives, symplectic_possible(dyn)),
+        symplectic=derivatives and symplectic_possible(dyn),
         solver_ranges=[(key.upper(), _number(lo), _number(hi)) for key, (lo, hi) in SOLVER_RANGES.items()],
         default_integrator=INTEGRATORS[0].value,
         integrator_settable=settable(integrator),
@@ -115,14 +115,15 @@ def event_indicators(table: tuple[Variable, ...]) -> list[Variable]:
     return [v for v in table if v.name.startswith(("stop_lower[", "stop_upper["))]
 
 
-def left_out(derivatives: bool, floating_base: bool = False) -> str:
+def left_out(derivatives: bool, symplectic: bool = True) -> str:
     """What a refused ``solver.integrator`` message adds about the integrators an FMU without
-    exact derivatives, or of a floating base, leaves out (empty with them, on a fixed base)."""
-    missing = [f"{i.value} ({i.name})" for i in INTEGRATORS if i not in integrators(derivatives, floating_base)]
+    exact derivatives, or of a model that cannot have the symplectic one, leaves out (empty
+    with all of them)."""
+    missing = [f"{i.value} ({i.name})" for i in INTEGRATORS if i not in integrators(derivatives, symplectic)]
     if not missing:
         return ""
-    if floating_base:
-        return f"; {', '.join(missing)} is not available for a floating base"
+    if not symplectic:
+        return f"; {', '.join(missing)} is not available for a floating base or with contact points"
     return (f"; {', '.join(missing)} needs the exact derivatives this FMU was built without "
             "(rebuild with --derivatives)")
 
@@ -237,7 +238,7 @@ def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, sou
         float64_types=_float64_types(table) if fmi_version == 3 else [],
         model_exchange=capability_attributes(fmi_version, "ModelExchange", derivatives),
         co_simulation=capability_attributes(fmi_version, "CoSimulation", derivatives),
-        integrators=[i._asdict() for i in integrators(derivatives, dyn.floating_base)],
+        integrators=[i._asdict() for i in integrators(derivatives, symplectic_possible(dyn))],
         log_categories=[dict(name=n, description=d) for n, _, d in LOG_CATEGORIES],
         variables=variables,
         experiment=default_experiment(dyn),

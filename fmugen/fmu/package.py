@@ -37,7 +37,10 @@ FMU_FLOATING_FUNCTIONS = ("configuration_rate", "center_of_mass", "centroidal_mo
 FMU_FLOATING_DERIVATIVE_FUNCTIONS = ("forward_dynamics_derivatives", "energy_derivatives",
                                      "configuration_rate_derivatives")
 #: What an FMU with contact points calls besides: the outputs contact.<point>.force and .penetration.
+#: With exact derivatives it has no symplectic integrator (its phi has no contact forces), hence
+#: neither M nor the second derivatives.
 FMU_CONTACT_FUNCTIONS = ("contact_forces", "contact_penetration")
+FMU_CONTACT_DERIVATIVE_FUNCTIONS = ("forward_dynamics_derivatives", "energy_derivatives")
 
 
 def fmu_code(derivatives: bool = True, floating_base: bool = False, contacts: bool = False) -> CConfig:
@@ -52,8 +55,11 @@ def fmu_code(derivatives: bool = True, floating_base: bool = False, contacts: bo
         return CConfig(regressor=False, derivatives=derivatives, configuration_derivatives=True,
                        functions=FMU_FUNCTIONS + FMU_FLOATING_FUNCTIONS
                        + (FMU_FLOATING_DERIVATIVE_FUNCTIONS if derivatives else ()) + contact)
+    if contacts:
+        return CConfig(regressor=False, derivatives=derivatives,
+                       functions=FMU_FUNCTIONS + (FMU_CONTACT_DERIVATIVE_FUNCTIONS if derivatives else ()) + contact)
     return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives,
-                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ()) + contact)
+                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ()))
 
 
 #: The generated C of an FMU with exact derivatives.
@@ -65,13 +71,8 @@ def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
     whatever the size (their code grows as n^2: the symplectic integrator's second derivatives
     from the velocity recursion, derive/recursions.py; the solves of forward dynamics' by loops
     above ``CConfig.unrolled_max`` coordinates, codegen/solve.py; build times: bench/RESULTS.md,
-    "Derivatives at scale"). With contact points there are none yet (the symplectic integrator's
-    phi has no contact forces): their FMU is built without them, and ``derivatives=True`` is a :class:`BuildError`."""
-    if dyn.model.contacts:  # (the symplectic integrator's phi has no contact forces: codegen/derivatives.py)
-        if derivatives:
-            raise BuildError(f"{dyn.name}: an FMU with contact points has no exact derivatives yet (its C library "
-                             "has them: fmugen c); build without --derivatives")
-        return False
+    "Derivatives at scale"). With contact points they include the contact forces' terms; such an
+    FMU, like a floating base's, has no symplectic integrator (:func:`~fmugen.fmu.variables.symplectic_possible`)."""
     return True if derivatives is None else bool(derivatives)
 
 

@@ -9,19 +9,9 @@ import numpy as np
 import pytest
 
 import fmugen
-from model_helpers import joint, link, write_urdf
-
-INERTIAL = ('<inertial><origin xyz="0 0 -0.2"/><mass value="1.2"/>'
-            '<inertia ixx="0.02" iyy="0.02" izz="0.004" ixy="0" ixz="0" iyz="0"/></inertial>')
-#: yaw, then two pitch joints, links 0.4 m long hanging down; the tip sphere at the end
-ARM = "\n".join([
-    '<link name="base"/>', link("l1", INERTIAL), link("l2", INERTIAL), link("l3", INERTIAL),
-    joint("yaw", "base", "l1", extra='<axis xyz="0 0 1"/>'),
-    joint("pitch1", "l1", "l2", extra='<origin xyz="0 0 -0.4"/><axis xyz="0 1 0"/>'),
-    joint("pitch2", "l2", "l3", extra='<origin xyz="0 0 -0.4"/><axis xyz="0 1 0"/>'),
-])
-LAW = {"contact.stiffness": 2e4, "contact.dissipation": 0.5, "contact.static_friction": 0.9,
-       "contact.dynamic_friction": 0.6, "contact.stiction_velocity": 0.1}
+from model_helpers import CONTACT_ARM as ARM
+from model_helpers import CONTACT_LAW as LAW
+from model_helpers import write_urdf
 
 pytestmark = pytest.mark.slow  # derives the tangents and compiles the library
 
