@@ -141,6 +141,85 @@ static int scalars(fmugen_instance *inst, const char *func, size_t nvr, size_t n
     return 1;
 }
 
+#ifdef FMUGEN_N_ARRAYS
+/* The array of value reference vr, or NULL. */
+static const fmugen_array *array_of(unsigned int vr)
+{
+    int j;
+    for (j = 0; j < FMUGEN_N_ARRAYS; j++) {
+        if (FMUGEN_ARRAYS[j].vr == vr) {
+            return &FMUGEN_ARRAYS[j];
+        }
+    }
+    return NULL;
+}
+#endif
+
+/* The scalar value references of a Float64 call, in *refs (nValues of them), or 0 after
+ * logging why the call is refused. Without arrays the call's own (one value each). With them
+ * (fmugen build --arrays) each array's value reference stands for its elements' slots in order
+ * and nValues counts every element (as FMI 3.0's
+ * fmi3GetFloat64 and fmi3SetFloat64 have it); *owned is then the expanded list, which
+ * the caller frees. A set of a calculated array is refused here, the rest by the core, which
+ * checks every element before it writes one (a failing call changes nothing). */
+static int float64_refs(fmugen_instance *inst, const char *func, const fmi3ValueReference vr[],
+                        size_t nvr, size_t nValues, int set, const unsigned int **refs,
+                        unsigned int **owned)
+{
+#ifdef FMUGEN_N_ARRAYS
+    size_t i, n = 0, k = 0;
+    int j, any = 0;
+
+    *refs = VR(vr);
+    *owned = NULL;
+    for (i = 0; vr != NULL && i < nvr; i++) {
+        const fmugen_array *a = array_of(vr[i]);
+        if (a != NULL && set && !a->settable) {
+            fmugen_trace(inst, "%s(nValueReferences=%lu, nValues=%lu)", func, (unsigned long)nvr,
+                         (unsigned long)nValues);
+            fmugen_log_error(inst, FMUGEN_STATUS_ERROR, "%s: %s is calculated and cannot be set",
+                             func, a->name);
+            return 0;
+        }
+        any |= a != NULL;
+        n += a != NULL ? (size_t)a->size : 1;
+    }
+    if (vr == NULL || !any) {
+        n = nvr;
+    }
+    if (nValues != n) {
+        fmugen_trace(inst, "%s(nValueReferences=%lu, nValues=%lu)", func, (unsigned long)nvr,
+                     (unsigned long)nValues);
+        fmugen_log_error(inst, FMUGEN_STATUS_ERROR,
+                         "%s: nValues=%lu but the value references have %lu values (an array "
+                         "counts each element)",
+                         func, (unsigned long)nValues, (unsigned long)n);
+        return 0;
+    }
+    if (!any) {
+        return 1;
+    }
+    *owned = (unsigned int *)calloc(n, sizeof **owned);
+    if (*owned == NULL) {
+        fmugen_log_error(inst, FMUGEN_STATUS_ERROR, "%s: out of memory", func);
+        return 0;
+    }
+    for (i = 0; i < nvr; i++) {
+        const fmugen_array *a = array_of(vr[i]);
+        for (j = 0; j < (a != NULL ? a->size : 1); j++) {
+            (*owned)[k++] = a != NULL ? (unsigned int)(a->first + j) : vr[i];
+        }
+    }
+    *refs = *owned;
+    return 1;
+#else
+    (void)set;
+    *refs = VR(vr);
+    *owned = NULL;
+    return scalars(inst, func, nvr, nValues);
+#endif
+}
+
 /* ---- Common functions ---- */
 
 const char *fmi3GetVersion(void)
@@ -290,21 +369,31 @@ fmi3Status fmi3Reset(fmi3Instance instance)
 fmi3Status fmi3GetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, fmi3Float64 values[], size_t nValues)
 {
+    const unsigned int *refs;
+    unsigned int *owned;
+    fmugen_status s;
     ENTER(F_GetFloat64);
-    if (!scalars(inst, func, nValueReferences, nValues)) {
+    if (!float64_refs(inst, func, valueReferences, nValueReferences, nValues, 0, &refs, &owned)) {
         return fmi3Error;
     }
-    END(fmugen_get_reals(inst, func, VR(valueReferences), nValueReferences, values));
+    s = fmugen_get_reals(inst, func, refs, owned != NULL ? nValues : nValueReferences, values);
+    free(owned);
+    END(s);
 }
 
 fmi3Status fmi3SetFloat64(fmi3Instance instance, const fmi3ValueReference valueReferences[],
                           size_t nValueReferences, const fmi3Float64 values[], size_t nValues)
 {
+    const unsigned int *refs;
+    unsigned int *owned;
+    fmugen_status s;
     ENTER(F_SetFloat64);
-    if (!scalars(inst, func, nValueReferences, nValues)) {
+    if (!float64_refs(inst, func, valueReferences, nValueReferences, nValues, 1, &refs, &owned)) {
         return fmi3Error;
     }
-    END(fmugen_set_reals(inst, func, VR(valueReferences), nValueReferences, values));
+    s = fmugen_set_reals(inst, func, refs, owned != NULL ? nValues : nValueReferences, values);
+    free(owned);
+    END(s);
 }
 
 fmi3Status fmi3GetInt64(fmi3Instance instance, const fmi3ValueReference valueReferences[],

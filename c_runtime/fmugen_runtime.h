@@ -64,4 +64,13 @@ typedef struct {
     int slot;
 } fmugen_clip;
 
+/* An FMI 3 array (fmugen build --arrays): its value reference names the size Real slots from
+ * first (its elements' own value references); settable: it may be set (an input). */
+typedef struct {
+    const char *name;
+    unsigned int vr;
+    int first, size;
+    int settable;
+} fmugen_array;
+
 #endif /* FMUGEN_RUNTIME_H */

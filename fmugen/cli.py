@@ -137,6 +137,9 @@ def _parser() -> _Parser:
     build.add_argument("--derivatives", action=argparse.BooleanOptionalAction, default=None,
                        help="include exact derivatives (directional and adjoint derivatives, the symplectic "
                             "integrator); default: for models of at most 12 coordinates")
+    build.add_argument("--arrays", action="store_true",
+                       help="FMI 3 only: also offer q, qd and u as Float64 arrays next to their scalars (the same "
+                            "values)")
 
     c = sub.add_parser("c", help="write the standalone C library of a model")
     c.set_defaults(func=commands.c)

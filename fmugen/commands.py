@@ -24,6 +24,9 @@ def build(args: argparse.Namespace) -> int:
     from .files import check_writable, writing
     from .pipeline import build_fmu
 
+    from .fmu.package import check_arrays
+
+    check_arrays(args.fmi_version, args.arrays)  # before the derivation
     if args.output is not None:
         check_writable(args.output)  # before the derivation and the compiler
     dyn = _load(args)
@@ -32,7 +35,8 @@ def build(args: argparse.Namespace) -> int:
     if args.reference and not {"x86_64-linux", "linux64"} & set(platforms):
         raise OptionError("reference", "the reference run needs the x86_64-linux binary (add it to --platforms)")
     with writing(out):
-        built = build_fmu(dyn, out, platforms=platforms, fmi_version=args.fmi_version, derivatives=args.derivatives)
+        built = build_fmu(dyn, out, platforms=platforms, fmi_version=args.fmi_version, derivatives=args.derivatives,
+                           arrays=args.arrays)
         if args.reference:
             from .reference import add_reference
 

@@ -86,7 +86,7 @@ def write_c(model_or_dynamics: ModelLike, directory: str | Path,
 
 def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[str, ...] = ("x86_64-linux",),
               fixed_parameters: bool | None = None, fmi_version: int = 2, check: bool = True,
-              derivatives: bool | None = None) -> Path:
+              derivatives: bool | None = None, arrays: bool = False) -> Path:
     """Build an FMI 2.0 or 3.0 FMU with model exchange and co-simulation.
 
     Parameters
@@ -115,15 +115,21 @@ def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[s
         (:data:`~fmugen.fmu.package.DERIVATIVES_MAX_COORDINATES`), and say so in a
         :class:`~fmugen.errors.FmugenNote` when they are left out. A floating base's FMU has
         none yet (``True`` is refused).
+    arrays
+        FMI 3 only: also offer q, qd and u as Float64 arrays next to their scalars, holding the
+        same values (an :class:`~fmugen.errors.OptionError` with FMI 2).
 
     Returns
     -------
     Path
         ``path``.
     """
+    from .fmu.package import check_arrays
+
+    check_arrays(fmi_version, arrays)  # before the derivation
     dyn = as_dynamics(model_or_dynamics, fixed_parameters)
     return _build_fmu(checked(dyn, check), path,
-                      tuple(platforms), fmi_version, derivatives)
+                      tuple(platforms), fmi_version, derivatives, arrays)
 
 
 def compile_library(model_or_dynamics: ModelLike, directory: str | Path,

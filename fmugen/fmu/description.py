@@ -14,8 +14,8 @@ from ..derive import Dynamics
 from ..model.units import parse_unit
 from ..resources import render
 from .capabilities import FMI_VERSIONS, capability_attributes
-from .variables import (INTEGRATORS, LOG_CATEGORIES, QUATERNION, SOLVER_RANGES, Variable, dependencies, integrators,
-                        slots)
+from .variables import (INTEGRATORS, LOG_CATEGORIES, QUATERNION, SOLVER_RANGES, Array, Variable, dependencies,
+                        integrators, slots)
 
 #: The generated header that gives the runtime its model (see templates/model_config.h.j2).
 CONFIG_HEADER = "fmugen_model_config.h"
@@ -42,12 +42,15 @@ def time_reference(table: tuple[Variable, ...]) -> int:
     return len(table)
 
 
-def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivatives: bool = True) -> str:
+def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivatives: bool = True,
+                  arrays: tuple[Array, ...] = ()) -> str:
     """The generated ``fmugen_model_config.h``: value references, slots and start values.
 
     ``derivatives`` says whether the FMU has the generated derivative functions
     (``FMUGEN_DERIVATIVES``); without them the integrators that need them are left out, and
-    :func:`left_out` says why in the runtime's messages.
+    :func:`left_out` says why in the runtime's messages. ``arrays`` (FMI 3, ``--arrays``): the
+    array variables, each a value reference, its elements' first slot and their count
+    (``FMUGEN_ARRAYS``; absent without them).
     """
 
     def settable(v: Variable) -> str:  # the phases in which the FMI tables let v be set
@@ -84,6 +87,8 @@ def config_header(dyn: Dynamics, table: tuple[Variable, ...], guid: str, derivat
         log_categories=[dict(name=n, kind=k, description=d) for n, k, d in LOG_CATEGORIES],
         variables=table,
         reals=reals,
+        arrays=[dict(name=a.name, vr=a.vr, first=a.first, size=len(a.elements), settable=int(a.causality == "input"))
+                for a in arrays],
     )
 
 
@@ -177,41 +182,67 @@ def _attributes(v: Variable, table: tuple[Variable, ...], fmi_version: int) -> l
     return attributes
 
 
-def _structure(table: tuple[Variable, ...], fmi_version: int) -> dict[str, list[dict]]:
+def _array_variable(a: Array) -> dict:
+    """The ``<Float64>`` of an FMI 3 array, with its ``<Dimension>``."""
+    attributes = []
+    if a.unit is not None:
+        attributes.append(("declaredType", quoteattr(float64_type(a.unit, a.display_unit))))
+    if a.start is not None:
+        attributes.append(("start", quoteattr(" ".join(_number(x) for x in a.start))))
+    return dict(name=a.name, vr=a.vr, description=quoteattr(a.description), causality=a.causality,
+                variability=a.variability, initial=None, type="Float64", attributes=attributes,
+                dimensions=[len(a.elements)])
+
+
+def _structure(table: tuple[Variable, ...], fmi_version: int,
+               arrays: tuple[Array, ...] = ()) -> dict[str, list[dict]]:
     """ModelStructure: outputs, derivatives and initial unknowns with their dependencies, by
-    1-based index (FMI 2) or by value reference (FMI 3)."""
+    1-based index (FMI 2) or by value reference (FMI 3).
+
+    FMI 3's arrays: an output array depends on its elements (states), and whatever depends on an
+    element of an input array also on the array (an importer may set either)."""
     deps = dependencies(table)
     ref = (lambda i: i) if fmi_version == 2 else (lambda i: table[i - 1].vr)
+    inputs = [a for a in arrays if a.causality == "input"]
 
     def unknown(i: int, v: Variable, initial: bool) -> dict:
         known = deps.get(v.name)
         if known is not None and not initial:  # at run time parameters are not "knowns"
             known = [k for k in known if table[k - 1].role != "TUNABLE"]
-        return dict(ref=ref(i), dependencies=None if known is None else " ".join(str(ref(k)) for k in known))
+        if known is None:
+            return dict(ref=ref(i), dependencies=None)
+        refs = [ref(k) for k in known]
+        refs += [a.vr for a in inputs if {e.vr for e in a.elements} & set(refs)]
+        return dict(ref=ref(i), dependencies=" ".join(map(str, refs)))
 
     rows = list(enumerate(table, start=1))
+    outputs = [dict(ref=a.vr, dependencies=" ".join(str(e.vr) for e in a.elements))
+               for a in arrays if a.causality == "output"]
     return dict(
-        outputs=[unknown(i, v, False) for i, v in rows if v.causality == "output"],
+        outputs=[unknown(i, v, False) for i, v in rows if v.causality == "output"] + outputs,
         derivatives=[unknown(i, v, False) for i, v in rows if v.derivative is not None],
         initial_unknowns=[
             unknown(i, v, True) for i, v in rows
             if (v.causality == "output" and v.initial in (None, "approx", "calculated")) or v.derivative is not None
-        ],
+        ] + outputs,
     )
 
 
 def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, source_files: list[str],
-                      fmi_version: int = 2, derivatives: bool = True) -> str:
+                      fmi_version: int = 2, derivatives: bool = True, arrays: tuple[Array, ...] = ()) -> str:
     """The text of ``modelDescription.xml`` for FMI 2.0 or FMI 3.0.
 
     FMI 3 gets the same variables with the same names, units, descriptions and value
     references (Reals as ``Float64``), plus the independent variable :data:`TIME`. The
     capability flags come from :data:`~fmugen.fmu.capabilities.CAPABILITIES`; without
     ``derivatives`` the FMU provides no directional (or adjoint) derivatives and its
-    Enumeration ``Integrator`` leaves out the integrators that need them.
+    Enumeration ``Integrator`` leaves out the integrators that need them. ``arrays`` (FMI 3
+    only): array variables after ``time`` (:func:`~fmugen.fmu.variables.array_table`).
     """
     if fmi_version not in FMI_VERSIONS:
         raise ValueError(f"unknown FMI version {fmi_version!r} (expected 2 or 3)")
+    if arrays and fmi_version != 3:
+        raise ValueError("array variables are FMI 3 only")
     fmi3_type = {"Real": "Float64", "Enumeration": "Enumeration"}
     variables = [
         dict(name=v.name, vr=v.vr, description=quoteattr(v.description), causality=v.causality,
@@ -224,6 +255,7 @@ def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, sou
         variables.append(dict(name=TIME, vr=time_reference(table), description=quoteattr("simulation time"),
                               causality="independent", variability="continuous", initial=None,
                               type="Float64", attributes=[("declaredType", quoteattr(float64_type("s")))]))
+        variables += [_array_variable(a) for a in arrays]
     return render(
         "modelDescription.xml.j2" if fmi_version == 2 else "modelDescription3.xml.j2",
         model_name=quoteattr(dyn.name),
@@ -241,7 +273,7 @@ def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, sou
         experiment=default_experiment(dyn),
         n_event_indicators=len(event_indicators(table)),
         event_indicators=[v.vr for v in event_indicators(table)],
-        **_structure(table, fmi_version),
+        **_structure(table, fmi_version, arrays),
     )
 
 

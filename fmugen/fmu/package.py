@@ -16,13 +16,13 @@ from pathlib import Path
 
 from ..codegen import CConfig, c_files
 from ..derive import Dynamics
-from ..errors import BuildError, FmugenNote
+from ..errors import BuildError, FmugenNote, OptionError
 from ..files import write_atomic
 from ..resources import runtime_dir
 from .build import compile_shared, compiler_for, platform
 from .description import CONFIG_HEADER, FMI_VERSIONS, build_description, config_header, model_description
 from .terminals import ICON_FILE, TERMINALS_FILE, terminals_and_icons
-from .variables import variable_table
+from .variables import array_table, variable_table
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 #: An FMU includes its exact derivatives by default up to this many coordinates. Their generated
@@ -105,16 +105,24 @@ def runtime_files(fmi_version: int, stops: bool = False) -> dict[str, str]:
     }
 
 
+def check_arrays(fmi_version: int, arrays: bool) -> None:
+    """Refuse ``arrays`` for an FMI version without array variables (FMI 2) with an
+    :class:`~fmugen.errors.OptionError` (``--arrays`` on the command line)."""
+    if arrays and fmi_version != 3:
+        raise OptionError("arrays", f"array variables are FMI 3 only (got FMI {fmi_version}): build with --fmi-version 3")
+
+
 def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
                  fmi_version: int = 2, dyn_files: dict[str, str] | None = None,
-                 derivatives: bool = True) -> dict[str, bytes]:
+                 derivatives: bool = True, arrays: bool = False) -> dict[str, bytes]:
     """Every member of the FMU archive, with a binary for each of ``platforms``.
 
     The instantiation token is a UUID made from a SHA-256 of all generated text, so the same
     model always gives the same token and any change of the model gives another. ``dyn_files``
     is the model's generated C if it has been made already (``c_files(dyn,
     fmu_code(derivatives, dyn.floating_base, bool(dyn.model.contacts)))[1]``), so that a caller who times or inspects it does
-    not generate it twice. ``derivatives``: whether the FMU has exact derivatives (see :func:`build_fmu`).
+    not generate it twice. ``derivatives``: whether the FMU has exact derivatives, ``arrays``: whether it
+    has the arrays q, qd and u besides their scalars (see :func:`build_fmu`).
     """
     if fmi_version not in FMI_VERSIONS:
         raise BuildError(f"unknown FMI version {fmi_version!r} (expected 2 or 3)")
@@ -123,20 +131,22 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
         raise BuildError("no platform to build for")
     folders = [t.folder(fmi_version) for t in targets]  # an FMI 2 name must exist
     compilers = [compiler_for(t) for t in targets]  # fail before any work if one is missing
+    check_arrays(fmi_version, arrays)
     table = variable_table(dyn)
+    array_vars = array_table(table) if arrays else ()
     if dyn_files is None:
         _, dyn_files = c_files(dyn, fmu_code(derivatives, dyn.floating_base, bool(dyn.model.contacts)))
     limits = any(c.stop or c.clip_effort for c in dyn.model.coordinates)
     sources = {**runtime_files(fmi_version, limits), **dyn_files}
     source_list = sorted(k for k in {**sources, CONFIG_HEADER: ""} if k.endswith(".c"))
-    draft = (model_description(dyn, table, "", source_list, fmi_version, derivatives)
-             + config_header(dyn, table, "", derivatives))
+    draft = (model_description(dyn, table, "", source_list, fmi_version, derivatives, array_vars)
+             + config_header(dyn, table, "", derivatives, array_vars))
     digest = hashlib.sha256(
         (draft + "".join(sources[k] for k in sorted(sources))).encode("utf-8")
     ).digest()
     guid = "{" + str(uuid.UUID(bytes=digest[:16], version=5)) + "}"
-    sources[CONFIG_HEADER] = config_header(dyn, table, guid, derivatives)
-    xml = model_description(dyn, table, guid, source_list, fmi_version, derivatives)
+    sources[CONFIG_HEADER] = config_header(dyn, table, guid, derivatives, array_vars)
+    xml = model_description(dyn, table, guid, source_list, fmi_version, derivatives, array_vars)
     if fmi_version == 3:
         sources["buildDescription.xml"] = build_description(dyn, source_list)
 
@@ -202,7 +212,7 @@ def documentation(dyn: Dynamics) -> dict[str, bytes]:
 
 
 def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x86_64-linux",),
-              fmi_version: int = 2, derivatives: bool | None = None) -> Path:
+              fmi_version: int = 2, derivatives: bool | None = None, arrays: bool = False) -> Path:
     """Build an FMI 2.0 or 3.0 FMU (model exchange and co-simulation) of a derived model.
 
     Parameters
@@ -224,6 +234,10 @@ def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x8
         Without them those functions return an error and the integrator is not offered.
         ``None`` (the default): include them for models of at most
         :data:`DERIVATIVES_MAX_COORDINATES` coordinates (:func:`fmu_derivatives`).
+    arrays
+        FMI 3 only: also offer q, qd and u as Float64 arrays (``<Dimension>``) next to their
+        scalars, sharing their values (:func:`~fmugen.fmu.variables.array_table`); an
+        :class:`~fmugen.errors.OptionError` with FMI 2.
 
     Returns
     -------
@@ -235,7 +249,8 @@ def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x8
         raise BuildError(f"{path}: an FMU file name must end in .fmu")
     if not path.parent.is_dir():
         raise BuildError(f"{path}: the folder {path.parent} does not exist")
-    contents = fmu_contents(dyn, tuple(platforms), fmi_version, derivatives=fmu_derivatives(dyn, derivatives))
+    contents = fmu_contents(dyn, tuple(platforms), fmi_version, derivatives=fmu_derivatives(dyn, derivatives),
+                            arrays=arrays)
 
     def write(fh) -> None:
         with zipfile.ZipFile(fh, "w") as archive:
