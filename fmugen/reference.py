@@ -45,7 +45,8 @@ def _run(fmu: Path, start: float, stop: float, interval: float):
     from fmpy import read_model_description, simulate_fmu
 
     md = read_model_description(str(fmu))
-    outputs = [v.name for v in md.modelVariables if v.causality == "output"]
+    # the scalar outputs: an array (fmugen build --arrays) holds the values of its scalars
+    outputs = [v.name for v in md.modelVariables if v.causality == "output" and not v.dimensions]
     step = float(md.defaultExperiment.stepSize)
     try:
         return simulate_fmu(str(fmu), start_time=start, stop_time=stop, step_size=step, output_interval=interval,

@@ -99,7 +99,11 @@ def _check_resolved(start: float, stop: float, h: float) -> None:
 
 
 def check_names(fmu: Unpacked, names: Sequence[str], option: str, causalities: tuple[str, ...] | None = None) -> None:
-    """Every name is a variable of the FMU (of one of ``causalities``); else one error naming them."""
+    """Every name is a scalar variable of the FMU (of one of ``causalities``); else one error naming
+    them (an FMI 3 array of ``fmugen build --arrays`` by its scalars)."""
+    arrays = [n for n in names if n in fmu.variables and fmu.variables[n].dimensions]
+    if arrays:
+        raise OptionError(option, f"{fmu.path}: {', '.join(arrays)}: an array; name its scalars ({arrays[0]}[1], ...)")
     allowed = [n for n, v in fmu.variables.items() if causalities is None or v.causality in causalities]
     unknown = [n for n in names if n not in allowed]
     if unknown:

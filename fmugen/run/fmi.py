@@ -68,8 +68,9 @@ class Unpacked:
         return tuple(k for k, v in (("cs", md.coSimulation), ("me", md.modelExchange)) if v is not None)
 
     def names(self, causality: str) -> list[str]:
-        """Names of the variables of one causality, in value-reference order of the file."""
-        return [v.name for v in self.model_description.modelVariables if v.causality == causality]
+        """Names of the scalar variables of one causality, in value-reference order of the file (an
+        FMI 3 array of ``fmugen build --arrays`` holds the values of its scalars: runs use those)."""
+        return [v.name for v in self.model_description.modelVariables if v.causality == causality and not v.dimensions]
 
     def instance(self, interface: Interface, name: str = "fmugen", quiet: bool = False):
         """A new, instantiated FMPy instance (``FMU2Slave``/``FMU2Model``/``FMU3Slave``/

@@ -187,3 +187,21 @@ def test_fmi_sim(fmu, tmp_path):
     ours = simulate_fmu(str(fmu), stop_time=STOP, output_interval=STEP)
     for n in ("q[1]", "q[2]"):
         assert np.max(np.abs(theirs[n] - ours[n])) <= 1e-9
+
+
+def test_fmugen_runs_read_the_scalars(fmu, tmp_path, capsys):
+    import shutil
+
+    from fmugen.reference import add_reference, check
+
+    csv = tmp_path / "run.csv"
+    assert cli(["simulate", str(fmu), "--stop-time", "0.1", "--output-file", str(csv)]) == 0
+    header = csv.read_text().splitlines()[0]
+    assert '"q[1]"' in header and '"q"' not in header and '"qd"' not in header
+    capsys.readouterr()
+    assert cli(["simulate", str(fmu), "--output-variables", "q"]) != 0
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("fmugen: error: --output-variables: ") and "an array" in err
+    copy = shutil.copy(fmu, tmp_path / "reference.fmu")
+    add_reference(copy)
+    assert check(copy).passed
