@@ -14,8 +14,9 @@ from ..derive import Dynamics
 from ..model.units import parse_unit
 from ..resources import render
 from .capabilities import FMI_VERSIONS, capability_attributes
-from .variables import (INTEGRATORS, LOG_CATEGORIES, QUATERNION, SOLVER_RANGES, Array, Variable, dependencies,
-                        integrators, slots)
+from .arrays import Array
+from .variables import (INTEGRATORS, LOG_CATEGORIES, QUATERNION, SOLVER_RANGES, Variable, dependencies, integrators,
+                        slots)
 
 #: The generated header that gives the runtime its model (see templates/model_config.h.j2).
 CONFIG_HEADER = "fmugen_model_config.h"
@@ -237,7 +238,7 @@ def model_description(dyn: Dynamics, table: tuple[Variable, ...], guid: str, sou
     capability flags come from :data:`~fmugen.fmu.capabilities.CAPABILITIES`; without
     ``derivatives`` the FMU provides no directional (or adjoint) derivatives and its
     Enumeration ``Integrator`` leaves out the integrators that need them. ``arrays`` (FMI 3
-    only): array variables after ``time`` (:func:`~fmugen.fmu.variables.array_table`).
+    only): array variables after ``time`` (:func:`~fmugen.fmu.arrays.array_table`).
     """
     if fmi_version not in FMI_VERSIONS:
         raise ValueError(f"unknown FMI version {fmi_version!r} (expected 2 or 3)")

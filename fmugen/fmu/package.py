@@ -22,7 +22,8 @@ from ..resources import runtime_dir
 from .build import compile_shared, compiler_for, platform
 from .description import CONFIG_HEADER, FMI_VERSIONS, build_description, config_header, model_description
 from .terminals import ICON_FILE, TERMINALS_FILE, terminals_and_icons
-from .variables import array_table, variable_table
+from .arrays import array_table
+from .variables import variable_table
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 #: An FMU includes its exact derivatives by default up to this many coordinates. Their generated
@@ -236,7 +237,7 @@ def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x8
         :data:`DERIVATIVES_MAX_COORDINATES` coordinates (:func:`fmu_derivatives`).
     arrays
         FMI 3 only: also offer q, qd and u as Float64 arrays (``<Dimension>``) next to their
-        scalars, sharing their values (:func:`~fmugen.fmu.variables.array_table`); an
+        scalars, sharing their values (:func:`~fmugen.fmu.arrays.array_table`); an
         :class:`~fmugen.errors.OptionError` with FMI 2.
 
     Returns
