@@ -155,39 +155,70 @@ static const fmugen_array *array_of(unsigned int vr)
 }
 #endif
 
-/* The scalar value references of a Float64 call, in *refs (nValues of them), or 0 after
- * logging why the call is refused. Without arrays the call's own (one value each). With them
- * (fmugen build --arrays) each array's value reference stands for its elements' slots in order
- * and nValues counts every element (as FMI 3.0's
- * fmi3GetFloat64 and fmi3SetFloat64 have it); *owned is then the expanded list, which
- * the caller frees. A set of a calculated array is refused here, the rest by the core, which
- * checks every element before it writes one (a failing call changes nothing). */
+int fmi3_expand(fmugen_instance *inst, const char *func, const fmi3ValueReference vr[], size_t nvr,
+                const unsigned int **refs, unsigned int **owned, size_t *n)
+{
+    *refs = VR(vr);
+    *owned = NULL;
+    *n = nvr;
+#ifdef FMUGEN_N_ARRAYS
+    {
+        size_t i, k = 0;
+        int j, any = 0;
+        for (i = 0; vr != NULL && i < nvr; i++) {
+            const fmugen_array *a = array_of(vr[i]);
+            any |= a != NULL;
+            *n += a != NULL ? (size_t)a->size - 1 : 0;
+        }
+        if (!any) {
+            return 1;
+        }
+        *owned = (unsigned int *)calloc(*n, sizeof **owned);
+        if (*owned == NULL) {
+            fmugen_log_error(inst, FMUGEN_STATUS_ERROR, "%s: out of memory", func);
+            return 0;
+        }
+        for (i = 0; i < nvr; i++) {
+            const fmugen_array *a = array_of(vr[i]);
+            for (j = 0; j < (a != NULL ? a->size : 1); j++) {
+                (*owned)[k++] = a != NULL ? (unsigned int)(a->first + j) : vr[i];
+            }
+        }
+        *refs = *owned;
+    }
+#else
+    (void)inst, (void)func;
+#endif
+    return 1;
+}
+
+/* The scalar value references of a Float64 call (fmi3_expand), nValues of them, or 0 after
+ * logging why the call is refused: nValues must count every element of an array (as FMI 3.0's
+ * fmi3GetFloat64 and fmi3SetFloat64 have it), and a set may not name a calculated array (the
+ * core checks every element before it writes one: a failing call changes nothing). */
 static int float64_refs(fmugen_instance *inst, const char *func, const fmi3ValueReference vr[],
                         size_t nvr, size_t nValues, int set, const unsigned int **refs,
                         unsigned int **owned)
 {
+    size_t n;
 #ifdef FMUGEN_N_ARRAYS
-    size_t i, n = 0, k = 0;
-    int j, any = 0;
-
-    *refs = VR(vr);
-    *owned = NULL;
-    for (i = 0; vr != NULL && i < nvr; i++) {
+    size_t i;
+    for (i = 0; set && vr != NULL && i < nvr; i++) {
         const fmugen_array *a = array_of(vr[i]);
-        if (a != NULL && set && !a->settable) {
+        if (a != NULL && !a->settable) {
             fmugen_trace(inst, "%s(nValueReferences=%lu, nValues=%lu)", func, (unsigned long)nvr,
                          (unsigned long)nValues);
             fmugen_log_error(inst, FMUGEN_STATUS_ERROR, "%s: %s is calculated and cannot be set",
                              func, a->name);
             return 0;
         }
-        any |= a != NULL;
-        n += a != NULL ? (size_t)a->size : 1;
     }
-    if (vr == NULL || !any) {
-        n = nvr;
+    if (!fmi3_expand(inst, func, vr, nvr, refs, owned, &n)) {
+        return 0;
     }
     if (nValues != n) {
+        free(*owned);
+        *owned = NULL;
         fmugen_trace(inst, "%s(nValueReferences=%lu, nValues=%lu)", func, (unsigned long)nvr,
                      (unsigned long)nValues);
         fmugen_log_error(inst, FMUGEN_STATUS_ERROR,
@@ -196,27 +227,10 @@ static int float64_refs(fmugen_instance *inst, const char *func, const fmi3Value
                          func, (unsigned long)nValues, (unsigned long)n);
         return 0;
     }
-    if (!any) {
-        return 1;
-    }
-    *owned = (unsigned int *)calloc(n, sizeof **owned);
-    if (*owned == NULL) {
-        fmugen_log_error(inst, FMUGEN_STATUS_ERROR, "%s: out of memory", func);
-        return 0;
-    }
-    for (i = 0; i < nvr; i++) {
-        const fmugen_array *a = array_of(vr[i]);
-        for (j = 0; j < (a != NULL ? a->size : 1); j++) {
-            (*owned)[k++] = a != NULL ? (unsigned int)(a->first + j) : vr[i];
-        }
-    }
-    *refs = *owned;
     return 1;
 #else
     (void)set;
-    *refs = VR(vr);
-    *owned = NULL;
-    return scalars(inst, func, nvr, nValues);
+    return fmi3_expand(inst, func, vr, nvr, refs, owned, &n) && scalars(inst, func, nvr, nValues);
 #endif
 }
 

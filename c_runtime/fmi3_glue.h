@@ -17,6 +17,12 @@ typedef char fmi3_int64_is_int64_t[sizeof(fmi3Int64) == sizeof(int64_t) ? 1 : -1
 
 fmi3Status fmi3_status(fmugen_status s);
 
+/* vr with FMI 3's arrays (fmugen build --arrays) expanded into their elements' slots, in order:
+ * *refs, *n of them, is vr itself where none is an array (and without arrays), else *owned,
+ * which the caller frees. 0 after logging a failed allocation. */
+int fmi3_expand(fmugen_instance *inst, const char *func, const fmi3ValueReference vr[], size_t nvr,
+                const unsigned int **refs, unsigned int **owned, size_t *n);
+
 #define FMI3_BEGIN(NAME, RULE, ...) FMUGEN_BEGIN(instance, NAME, RULE, fmi3Error, __VA_ARGS__)
 #define FMI3_ENTER(NAME, RULE) FMUGEN_ENTER(instance, NAME, RULE, fmi3Error)
 #define FMI3_FAIL(...)                                                                          \

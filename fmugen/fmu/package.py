@@ -110,7 +110,8 @@ def check_arrays(fmi_version: int, arrays: bool) -> None:
     """Refuse ``arrays`` for an FMI version without array variables (FMI 2) with an
     :class:`~fmugen.errors.OptionError` (``--arrays`` on the command line)."""
     if arrays and fmi_version != 3:
-        raise OptionError("arrays", f"array variables are FMI 3 only (got FMI {fmi_version}): build with --fmi-version 3")
+        raise OptionError("arrays", f"array variables are FMI 3 only (got FMI {fmi_version}): "
+                                    "build with --fmi-version 3")
 
 
 def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),

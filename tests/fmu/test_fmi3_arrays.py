@@ -205,3 +205,27 @@ def test_fmugen_runs_read_the_scalars(fmu, tmp_path, capsys):
     copy = shutil.copy(fmu, tmp_path / "reference.fmu")
     add_reference(copy)
     assert check(copy).passed
+
+
+def test_partial_derivatives_take_arrays(fmu, tmp_path):
+    """An array among the unknowns or knowns of fmi3GetDirectionalDerivative and
+    fmi3GetAdjointDerivative stands for its elements (one seed or sensitivity entry each)."""
+    vr = _vr(fmu)
+    slave = _instance(fmu, tmp_path)
+    slave.enterInitializationMode(startTime=0.0)
+    slave.setFloat64([vr["q[1]"], vr["qd[2]"], vr["u"]], [0.7, -0.4, 0.3, -0.2])
+    slave.exitInitializationMode()
+    unknowns = ["der(qd[1])", "der(qd[2])", "T"]
+    seed = [0.3, -1.1, 0.5, 2.0, 0.7, 1.3]
+    scalars_k = [vr[n] for n in ("u[1]", "u[2]", "q[1]", "q[2]", "qd[1]", "qd[2]")]
+    forward = slave.getDirectionalDerivative([vr[n] for n in unknowns], scalars_k, seed)
+    assert slave.getDirectionalDerivative([vr[n] for n in unknowns], [vr["u"], vr["q"], vr["qd"]], seed,
+                                          nSensitivity=3) == forward
+    assert any(abs(x) > 1e-6 for x in forward)
+    adjoint_seed = [1.0, -0.5]
+    accelerations = [vr["der(qd[1])"], vr["der(qd[2])"]]
+    adjoint = slave.getAdjointDerivative(accelerations, scalars_k, adjoint_seed, nSensitivity=6)
+    assert slave.getAdjointDerivative(accelerations, [vr["u"], vr["q"], vr["qd"]], adjoint_seed,
+                                      nSensitivity=6) == adjoint
+    slave.terminate()
+    slave.freeInstance()
