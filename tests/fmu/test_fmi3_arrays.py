@@ -20,7 +20,8 @@ from conftest import ROOT, dynamics, require_tool
 from fmugen.cli import main as cli
 from fmugen.errors import OptionError
 
-pytestmark = pytest.mark.slow  # (builds two FMUs and simulates them)
+#: Marks the tests of the built FMUs (two builds, their runs); the refusal of FMI 2 is quick.
+slow = pytest.mark.slow
 
 DATA = Path(__file__).resolve().parent.parent / "data"
 START = {"q[1]": 0.7, "qd[2]": -0.4}
@@ -50,6 +51,7 @@ def _vr(path: Path) -> dict[str, int]:
     return {name: int(v.get("valueReference")) for name, v in _variables(path).items()}
 
 
+@slow
 def test_validates_and_declares_the_arrays(fmu, floating):
     from fmpy.validation import validate_fmu
 
@@ -66,6 +68,7 @@ def test_validates_and_declares_the_arrays(fmu, floating):
         assert refs == list(range(len(refs)))  # one value reference each, no alias
 
 
+@slow
 @pytest.mark.parametrize("fmi_type", ["CoSimulation", "ModelExchange"])
 def test_fmpy_records_arrays_equal_to_scalars(fmu, fmi_type):
     from fmpy import simulate_fmu
@@ -112,6 +115,7 @@ def _run(path: Path, tmp: Path, set_u) -> np.ndarray:
     return np.array(rows)
 
 
+@slow
 def test_setting_the_u_array_is_setting_the_scalars(fmu, tmp_path):
     by_array = _run(fmu, tmp_path / "a", lambda s, vr, u: s.setFloat64([vr["u"]], u))
     by_scalars = _run(fmu, tmp_path / "b", lambda s, vr, u: s.setFloat64([vr["u[1]"], vr["u[2]"]], u))
@@ -123,6 +127,7 @@ def test_setting_the_u_array_is_setting_the_scalars(fmu, tmp_path):
     assert np.array_equal(mixed, by_scalars)
 
 
+@slow
 def test_a_refused_set_changes_nothing(fmu, tmp_path):
     from fmpy.fmi1 import FMICallException
 
@@ -144,6 +149,7 @@ def test_a_refused_set_changes_nothing(fmu, tmp_path):
     slave.freeInstance()
 
 
+@slow
 def test_floating_base_arrays_hold_nq_and_nv_entries(floating, tmp_path):
     vr = _vr(floating)
     slave = _instance(floating, tmp_path)
@@ -168,6 +174,7 @@ def test_fmi2_is_refused_in_one_line(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+@slow
 def test_fmi_sim(fmu, tmp_path):
     """fmi-sim 0.7.0 records every output as a scalar (nValues = 1 for an array): the FMU refuses
     that call cleanly, through its logger, and fmi-sim stops. Should a later fmi-sim read arrays,
@@ -189,6 +196,7 @@ def test_fmi_sim(fmu, tmp_path):
         assert np.max(np.abs(theirs[n] - ours[n])) <= 1e-9
 
 
+@slow
 def test_fmugen_runs_read_the_scalars(fmu, tmp_path, capsys):
     import shutil
 
@@ -207,6 +215,7 @@ def test_fmugen_runs_read_the_scalars(fmu, tmp_path, capsys):
     assert check(copy).passed
 
 
+@slow
 def test_partial_derivatives_take_arrays(fmu, tmp_path):
     """An array among the unknowns or knowns of fmi3GetDirectionalDerivative and
     fmi3GetAdjointDerivative stands for its elements (one seed or sensitivity entry each)."""
