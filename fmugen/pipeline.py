@@ -110,11 +110,9 @@ def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[s
     derivatives
         Include exact derivatives (fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative,
         fmi3GetAdjointDerivative and the symplectic integrator); without them those functions
-        return an error and the integrator is not offered. ``None`` (default): include them for
-        a model of at most 12 coordinates
-        (:data:`~fmugen.fmu.package.DERIVATIVES_MAX_COORDINATES`), and say so in a
-        :class:`~fmugen.errors.FmugenNote` when they are left out. A floating base's FMU has
-        none yet (``True`` is refused).
+        return an error and the integrator is not offered. ``None`` (default): include them
+        (:func:`~fmugen.fmu.package.fmu_derivatives`). A floating base's FMU has none yet
+        (``True`` is refused).
     arrays
         FMI 3 only: also offer q, qd and u as Float64 arrays next to their scalars, holding the
         same values (an :class:`~fmugen.errors.OptionError` with FMI 2).
@@ -134,17 +132,18 @@ def build_fmu(model_or_dynamics: ModelLike, path: str | Path, platforms: tuple[s
 
 def compile_library(model_or_dynamics: ModelLike, directory: str | Path,
                     fixed_parameters: bool | None = None, precision: Precision = "double",
-                    check: bool = True, forward_dynamics: str = "auto"):
-    """Generate the C code of a model, compile it and load it as a :class:`~fmugen.library.Library`.
+                    check: bool = True, forward_dynamics: str = "auto", functions: tuple[str, ...] = ()):
+    """The C code of a model as a :class:`~fmugen.library.Library`: each function generated,
+    compiled and loaded on its first call (``functions``: these now).
 
-    ``directory`` receives the C files and the shared library; ``fixed_parameters`` and
+    ``directory`` receives the C files and the shared objects; ``fixed_parameters`` and
     ``check`` as in :func:`build_fmu`, ``precision`` as in :func:`write_c`; ``forward_dynamics``
     (``"auto"``, ``"articulated"``, ``"cholesky"``) as :attr:`fmugen.codegen.CConfig.forward_dynamics`.
     """
-    from .library import compile_library as _compile
+    from .library_build import compile_library as _compile
 
     return _compile(checked(as_dynamics(model_or_dynamics, fixed_parameters), check), directory, precision,
-                    forward_dynamics)
+                    forward_dynamics, functions)
 
 
 def report(model_or_dynamics: ModelLike | str | Path, path: str | Path, latex: str | Path | None = None,

@@ -41,6 +41,11 @@ class CConfig:
     lagrangian_derivatives
         Also emit ``<name>_lagrangian_derivatives`` (second derivatives for the FMU's symplectic
         integrator; off by default: for a 7-axis arm it is large, and embedded targets do not need it).
+    configuration_derivatives
+        A floating base's derivative functions differentiate in the NQ entries of q (the FMU's
+        states: ``d qdd / d q`` is NV x NQ, ``dT_dq`` and ``dU_dq`` have NQ entries) instead of
+        the tangent space (NV, as Pinocchio's; the default, the C library's). No change for a
+        fixed base.
     split_ops
         A function with more operations (adds + muls) than this is split into parts of about
         ``part_ops`` operations each (:mod:`fmugen.codegen.split`), in source files of their own
@@ -57,6 +62,12 @@ class CConfig:
     functions
         Emit only the functions of these names (``"forward_dynamics"``, ``"energy"``, ...; the
         FMU emits only what its runtime calls); empty (default): all of them.
+    unrolled_max
+        Up to this many coordinates ``<name>_forward_dynamics_derivatives`` factors M and solves
+        its 3n right-hand sides in unrolled straight-line code (:mod:`fmugen.codegen.solve`: the
+        arms and the 12-joint quadrupeds); above, by the loops of fmugen_linalg.h on M's tree
+        pattern (``fmugen_tree_factor``, ``fmugen_tree_solve``), whose code does not grow with n:
+        unrolled, the solves are O(n^3) lines (bench/RESULTS.md, "Derivatives at scale").
     forward_dynamics
         How ``<name>_forward_dynamics`` solves for qdd: ``"articulated"``, the articulated-body
         recursion on the tape (O(n), no mass matrix; a kinematic tree without mimic joints);
@@ -68,9 +79,11 @@ class CConfig:
     derivatives: bool = True
     regressor: bool = True
     lagrangian_derivatives: bool = False
+    configuration_derivatives: bool = False
     split_ops: int = 4000
     part_ops: int = 1000
     forward_dynamics: ForwardDynamics = "auto"
+    unrolled_max: int = 12
     functions: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:

@@ -17,12 +17,35 @@ from __future__ import annotations
 
 import threading
 from dataclasses import dataclass
+from functools import reduce
 
 import sympy as sp
 
 from .articulated import force_input_symbols
 from .lagrange import Dynamics
 from .tape import Tape, TapeSymbol
+
+
+def _partial(e: sp.Expr, s: sp.Symbol) -> sp.Expr:
+    """``sp.diff(e, s)``, the same expression, for a tape entry's right-hand side: sums and
+    products are taken apart here as SymPy's own ``_eval_derivative`` does (term by term, each
+    product as SymPy multiplies it), without the ``Derivative`` dispatch that was most of the
+    first derivatives' time (bench/RESULTS.md, "Derivatives at scale"); anything else by
+    ``sp.diff``."""
+    if e == s:
+        return sp.S.One
+    if s not in e.free_symbols:
+        return sp.S.Zero
+    if e.is_Add:
+        return e.func(*[_partial(a, s) for a in e.args])
+    if e.is_Mul:
+        args, terms = list(e.args), []
+        for i, a in enumerate(args):
+            d = _partial(a, s)
+            if d:
+                terms.append(reduce(lambda x, y: x * y, args[:i] + [d] + args[i + 1:], sp.S.One))
+        return sp.Add.fromiter(terms)
+    return sp.diff(e, s)
 
 
 class _Tangents:
@@ -35,13 +58,14 @@ class _Tangents:
     def _entry_partials(self, i: int) -> tuple[tuple[sp.Symbol, sp.Expr], ...]:
         if i not in self._partials:
             rhs = self.tape.entries[i][1]
-            self._partials[i] = tuple((s, sp.diff(rhs, s)) for s in sorted(rhs.free_symbols, key=str))
+            self._partials[i] = tuple((s, _partial(rhs, s)) for s in sorted(rhs.free_symbols, key=str))
         return self._partials[i]
 
-    def derivatives(self, exprs: list[sp.Expr], wrt: sp.Symbol) -> list[sp.Expr]:
-        """``d expr / d wrt`` for each of ``exprs`` (tape expressions), recorded on the tape."""
+    def derivatives(self, exprs: list[sp.Expr], wrt: sp.Symbol | dict[sp.Symbol, sp.Expr]) -> list[sp.Expr]:
+        """``d expr / d wrt`` for each of ``exprs`` (tape expressions), recorded on the tape; ``wrt``
+        a symbol, or a direction: the seed tangent of each argument it moves."""
         t = self.tape
-        tangent: dict[sp.Symbol, sp.Expr] = {wrt: sp.S.One}
+        tangent: dict[sp.Symbol, sp.Expr] = dict(wrt) if isinstance(wrt, dict) else {wrt: sp.S.One}
         for i in t.closure(exprs):
             sym = t.entries[i][0]
             terms = [d * tangent[s] for s, d in self._entry_partials(i) if s in tangent]
@@ -65,11 +89,17 @@ class Jacobians:
     ----------
     dtau_dq, dtau_dqd
         ``d tau / d q`` and ``d tau / d qd`` (n x n, row k, column i: ``d tau_k / d x_i``) of the
-        inverse dynamics ``tau = M qdd + c + g + f - J^T F`` at fixed qdd and F.
+        inverse dynamics ``tau = M qdd + c + g + f - J^T F`` at fixed qdd and F (a floating base:
+        NV rows; NV columns, or NQ in the entries of q, :func:`jacobians`).
     dQe_dF
         ``d (J^T F) / d F`` (n x number of force inputs): the transposed force Jacobians.
     dT_dq, dT_dqd, dU_dq
-        Gradients of the kinetic and potential energy (n x 1).
+        Gradients of the kinetic and potential energy (n x 1; in q as many as dtau_dq's columns;
+        U with the contacts' elastic energy).
+    dQc_dq, dQc_dqd
+        ``d (J^T f) / d q`` and ``d / d qd`` of the ground contact forces ``f(q, qd)`` (n rows, as
+        many columns as dtau_dq and dtau_dqd; zero without contact points): forward dynamics has
+        ``M qdd = rhs + J^T f``, inverse dynamics (as the generated ``inverse_dynamics``) leaves them out.
     """
 
     dtau_dq: sp.Matrix
@@ -78,6 +108,8 @@ class Jacobians:
     dT_dq: sp.Matrix
     dT_dqd: sp.Matrix
     dU_dq: sp.Matrix
+    dQc_dq: sp.Matrix
+    dQc_dqd: sp.Matrix
 
 
 def friction_force(dyn: Dynamics) -> sp.Matrix:
@@ -99,7 +131,8 @@ def forward_dynamics_rhs(dyn: Dynamics) -> sp.Matrix:
     out = dyn.program.outputs
     u = sp.Matrix(force_input_symbols(dyn.nv))
     Qe = out["Q_ext"] if dyn.inputs else sp.zeros(dyn.nv, 1)
-    return u + friction_force(dyn) + Qe - out["cg"]
+    rhs = u + friction_force(dyn) + Qe - out["cg"]
+    return rhs + out["Q_contact"] if "Q_contact" in out else rhs
 
 
 #: Recording the tangents appends to the derivation's tape: one thread at a time (a library and
@@ -107,13 +140,37 @@ def forward_dynamics_rhs(dyn: Dynamics) -> sp.Matrix:
 _RECORDING = threading.Lock()
 
 
-def jacobians(dyn: Dynamics) -> Jacobians:
-    """The exact first derivatives of ``dyn`` (computed once per derivation, then cached)."""
+def jacobians(dyn: Dynamics, configuration: bool = False) -> Jacobians:
+    """The exact first derivatives of ``dyn`` (computed once per derivation, then cached).
+
+    A floating base's derivatives in q are taken in the tangent space, as Pinocchio's
+    ``computeRNEADerivatives`` and ``computeABADerivatives`` (NV columns: the base's displacement
+    in the base frame, :func:`q_directions`), or with ``configuration`` in the NQ entries of q
+    themselves (what the FMU, whose states they are, needs). A fixed base's are the same either way.
+    """
+    key = "jacobians_configuration" if configuration and dyn.floating_base else "jacobians"
     cache = dyn._expanded  # the derivation's own cache of derived results
     with _RECORDING:
-        if "jacobians" not in cache:
-            cache["jacobians"] = _jacobians(dyn)
-    return cache["jacobians"]
+        if key not in cache:
+            cache[key] = _jacobians(dyn, configuration)
+    return cache[key]
+
+
+def q_directions(dyn: Dynamics, configuration: bool = False) -> list[sp.Symbol | dict[sp.Symbol, sp.Expr]]:
+    """The directions of the derivatives in q: each entry of q, or, on a floating base (unless
+    ``configuration``), the tangent space's NV: ``d/de f(integrate(q, e))`` at ``e = 0`` for the
+    base's six (seeds ``dq/de_k = configuration_rate(q, e_k)``: ``R e_k`` on the position, ``1/2
+    quat (x) (e_k, 0)`` on the quaternion), then each joint's coordinate."""
+    if not dyn.floating_base or configuration:
+        return list(dyn.q)
+    from .free_flyer import NQ_BASE, NV_BASE, configuration_rate
+
+    t = dyn.program.tape
+    seeds = []
+    for k in range(NV_BASE):
+        rate = configuration_rate(dyn.q, [1 if j == k else 0 for j in range(dyn.nv)])
+        seeds.append({dyn.q[j]: t(rate[j]) for j in range(NQ_BASE) if rate[j] != 0})
+    return seeds + list(dyn.q[NQ_BASE:])
 
 
 def _twice(tape: Tape, e: sp.Expr) -> sp.Expr:
@@ -129,36 +186,53 @@ def _twice(tape: Tape, e: sp.Expr) -> sp.Expr:
     return sign * 2 * e
 
 
-def _jacobians(dyn: Dynamics) -> Jacobians:
-    n = dyn.dof
+def _jacobians(dyn: Dynamics, configuration: bool) -> Jacobians:
+    n = dyn.nv
     tangents = _Tangents(dyn.program.tape)
     out = dyn.program.outputs
     tau = list(inverse_dynamics_vector(dyn))
     T, U = out["T"][0], out["U"][0]
-    cols_q = [tangents.derivatives([*tau, T, U], x) for x in dyn.q]
-    if dyn.model.lagrangian is None and dyn.model.links:
-        # a kinematic tree: tau = M qdd + S qd + g + f - J^T F with the Christoffel S, so
+    directions = q_directions(dyn, configuration)
+    Qc = list(out["Q_contact"]) if "Q_contact" in out else []
+    cols_q = [tangents.derivatives([*tau, T, U, *Qc], x) for x in directions]
+    if dyn.model.lagrangian is None and dyn.model.links and not dyn.floating_base:
+        # a fixed kinematic tree: tau = M qdd + S qd + g + f - J^T F with the Christoffel S, so
         # d(S qd)/dqd = 2 S (the Christoffel symbols are symmetric); only the friction f = -Q
-        # (and T) need tangents in qd. About half the work of differentiating the recursion.
+        # (and T) need tangents in qd. About half the work of differentiating the recursion. (A
+        # floating base's S, Pinocchio's Coriolis matrix in the base-frame velocity, has no such
+        # symmetry: its tangents in v are taken of the recursion.)
         t = dyn.program.tape
         S = out["S"]
         friction = [-e for e in dyn.Q]
         cols_qd = []
         for i, x in enumerate(dyn.qd):
-            d = tangents.derivatives([*friction, T], x)
-            cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + [d[n]])
+            d = tangents.derivatives([*friction, T, *Qc], x)
+            cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + d[n:])
     else:
-        cols_qd = [tangents.derivatives([*tau, T], x) for x in dyn.qd]
+        cols_qd = [tangents.derivatives([*tau, T, *Qc], x) for x in dyn.qd]
     Qe = list(out["Q_ext"]) if dyn.inputs else []
     cols_F = [tangents.derivatives(Qe, w) for w in dyn.inputs]
+    nd = len(directions)
     return Jacobians(
-        dtau_dq=sp.Matrix(n, n, lambda k, i: cols_q[i][k]),
+        dtau_dq=sp.Matrix(n, nd, lambda k, i: cols_q[i][k]),
         dtau_dqd=sp.Matrix(n, n, lambda k, i: cols_qd[i][k]),
         dQe_dF=sp.Matrix(n, len(dyn.inputs), lambda k, j: cols_F[j][k]),
-        dT_dq=sp.Matrix([cols_q[i][n] for i in range(n)]),
+        dT_dq=sp.Matrix([cols_q[i][n] for i in range(nd)]),
         dT_dqd=sp.Matrix([cols_qd[i][n] for i in range(n)]),
-        dU_dq=sp.Matrix([cols_q[i][n + 1] for i in range(n)]),
+        dU_dq=sp.Matrix([cols_q[i][n + 1] for i in range(nd)]),
+        dQc_dq=sp.Matrix(n, nd, lambda k, i: cols_q[i][n + 2 + k] if Qc else 0),
+        dQc_dqd=sp.Matrix(n, n, lambda k, i: cols_qd[i][n + 1 + k] if Qc else 0),
     )
+
+
+def energy_gradients(dyn: Dynamics, J: Jacobians) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:
+    """``(dT/dq, dT/dqd = M qd, dU/dq = g)``: a tree's from its velocity recursion (O(n) entries:
+    :func:`~fmugen.derive.tree_results.kinetic_gradient`, recorded after ``J``'s tangents), any
+    other model's from the tangents in ``J`` (O(n) entries per coordinate)."""
+    out = dyn.program.outputs
+    if "T_q" in out:  # (U has the contacts' elastic energy too, which g leaves out)
+        return out["T_q"], out["p"], J.dU_dq if dyn.model.contacts else out["g"]
+    return J.dT_dq, J.dT_dqd, J.dU_dq
 
 
 @dataclass(frozen=True)
@@ -186,15 +260,21 @@ class LagrangianDerivatives:
 def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
     """Second derivatives of the Lagrangian by the tape's forward mode applied to its own first
     derivatives (computed once per derivation, then cached)."""
+    if dyn.floating_base:  # (a Newton step in the tangent space: not made)
+        from ..errors import DerivationError
+
+        raise DerivationError(f"{dyn.name}: the Lagrangian's second derivatives (the symplectic integrator's) "
+                              "are not available for a floating base")
     J = jacobians(dyn)
     cache = dyn._expanded
     with _RECORDING:
         if "lagrangian_derivatives" not in cache:
-            n = dyn.dof
+            n, out = dyn.dof, dyn.program.outputs
             tangents = _Tangents(dyn.program.tape)
-            Qe = dyn.program.outputs["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
-            phi = [dyn.program.tape(J.dT_dq[k] - J.dU_dq[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
-            mom = list(J.dT_dqd)
+            Qe = out["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
+            T_q, mom, U_q = energy_gradients(dyn, J)
+            mom = list(mom)
+            phi = [dyn.program.tape(T_q[k] - U_q[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
             cols_q = [tangents.derivatives([*phi, *mom], x) for x in dyn.q]
             cols_qd = [tangents.derivatives(phi, x) for x in dyn.qd]
             cache["lagrangian_derivatives"] = LagrangianDerivatives(
@@ -206,5 +286,5 @@ def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
     return cache["lagrangian_derivatives"]
 
 
-__all__ = ["Jacobians", "LagrangianDerivatives", "forward_dynamics_rhs", "friction_force", "inverse_dynamics_vector",
-           "jacobians", "lagrangian_derivatives"]
+__all__ = ["Jacobians", "LagrangianDerivatives", "energy_gradients", "forward_dynamics_rhs", "friction_force",
+           "inverse_dynamics_vector", "jacobians", "lagrangian_derivatives"]

@@ -345,7 +345,12 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
 
     outputs.update(_centroidal(ff, total, outputs["M"], qd))
     outputs = DeferredOutputs(outputs, ("tau", "cg", "c", "S"), newton_euler)
-    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv))
+
+    def velocity(name: str) -> list:
+        """A frame's origin's velocity in the world: the base frame's of the recursions, turned by R."""
+        return t.vector(matvec(ff.R, tree.frame_velocity(name)))
+
+    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv), velocity)
 
 
 def _centroidal(ff: _FreeFlyer, total: Inertia, M: sp.Matrix, qd) -> dict[str, sp.Matrix]:

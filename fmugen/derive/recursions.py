@@ -44,14 +44,14 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..errors import DerivationError
 from ..model import Body, Frame, Model, acceleration_symbols
 from .articulated import articulated_body, force_input_symbols, representable
 from .joints import joint_tree, snapped
 from .newton_euler import accelerations, body_forces, cheaper
 from .regroup import regroup
 from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot
-from .tape import DeferredOutputs, KinematicFrame, Program, Tape
+from .tape import DeferredOutputs, Program, Tape
+from .tree_results import kinematic_frames, kinetic_gradient
 
 
 def _sum(t: Tape, a: Spatial, b: Spatial, sign: int = 1) -> Spatial:
@@ -252,6 +252,25 @@ class _Tree:
         R, o = self.R[link], self.o[link]
         return (R * local.rotation).applyfunc(t), (o + R * local.translation).applyfunc(t)
 
+    def velocity(self, link: int, frame) -> list:
+        """The velocity (base-frame components) of the origin of a frame given in a link's frame
+        (-1: the base), from the link's spatial velocity of :meth:`velocities`: ``R_i (u_i + w_i x r)``
+        with ``r`` the point in the joint frame (a few entries on top of the recursion's, where a
+        Jacobian would take a column per joint on the path and a product with the velocity)."""
+        t = self.t
+        r = [self.sub(x) for x in frame.translation]
+        if link < 0:
+            w, u = self.base_velocity
+            return t.vector(add(u, cross(w, r)))
+        local = snapped(self.joints[link].to_link.then(Frame(sp.eye(3), sp.Matrix(r))))
+        w, u = self.v[link]
+        return t.vector(matvec(self.R[link], t.vector(add(u, cross(w, list(local.translation))))))
+
+    def frame_velocity(self, name: str) -> list:
+        """:meth:`velocity` of the model's kinematic frame ``name``."""
+        frame = next(f for f in self.model.kinematic_frames() if f.name == name)
+        return self.velocity(frame.link, frame.pose)
+
     def jacobian(self, link: int, x: sp.Matrix) -> dict[int, tuple[list, list]]:
         """The columns of the Jacobian of a point ``x`` (base frame) fixed to ``link``, per joint
         on its path to the root: angular velocity ``z_j`` (revolute) and the velocity of the point,
@@ -375,22 +394,16 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
             vecs["tau"][c] += rotor * qdd[c]
         return {"S": S.applyfunc(t), **{k: v.applyfunc(t) for k, v in vecs.items()}}
 
-    outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler)
-    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(tree, n))
+    def kinetic_gradients() -> dict[str, sp.Matrix]:
+        """``dT/dq`` and the momentum ``M qd = dT/dqd`` by the velocity recursion (see
+        :func:`kinetic_gradient`): recorded when first read, after the first derivatives'
+        tangents (the symplectic integrator's second derivatives are their tangents)."""
+        T_q, p = kinetic_gradient(tree)
+        vecs = coordinates({"T_q": T_q, "p": p})
+        for c, rotor in enumerate(rotors):
+            vecs["p"][c] += rotor * qd[c]
+        return {k: v.applyfunc(t) for k, v in vecs.items()}
 
-
-def _kinematic_frames(tree: _Tree, n: int) -> tuple[KinematicFrame, ...]:
-    """The frames' poses and their Jacobians in the coordinates (``J_q = J_x N``)."""
-    frames, seen = [], set()
-    for name, R, x, columns in tree.frames():
-        if name in seen:
-            raise DerivationError(f"{tree.model.source}: two kinematic frames are called {name!r} "
-                                  "(a force point named as a link?): rename the force point")
-        seen.add(name)
-        J = sp.zeros(6, n)
-        for i, (w, v) in columns.items():
-            joint = tree.joints[i]
-            for r, value in enumerate([*w, *v]):
-                J[r, joint.coordinate] += joint.multiplier * value
-        frames.append(KinematicFrame(name, R, x, J.applyfunc(tree.t)))
-    return tuple(frames)
+    outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler,
+                              later=((("T_q", "p"), kinetic_gradients),))
+    return Program(t, outputs, qdd, tuple(force_symbols), kinematic_frames(tree, n), tree.frame_velocity)

@@ -10,13 +10,12 @@ from __future__ import annotations
 import hashlib
 import tempfile
 import uuid
-import warnings
 import zipfile
 from pathlib import Path
 
 from ..codegen import CConfig, c_files
 from ..derive import Dynamics
-from ..errors import BuildError, FmugenNote, OptionError
+from ..errors import BuildError, OptionError
 from ..files import write_atomic
 from ..resources import runtime_dir
 from .build import compile_shared, compiler_for, platform
@@ -26,21 +25,18 @@ from .arrays import array_table
 from .variables import variable_table
 
 _ZIP_DATE = (1980, 1, 1, 0, 0, 0)
-#: An FMU includes its exact derivatives by default up to this many coordinates. Their generated
-#: code grows as n^3 and soon dominates the build. Twelve keeps them for the arms and the
-#: 12-joint quadrupeds, whose short legs make them cheap; a 12-link serial chain is the worst
-#: case at that size (build times with and without them: bench/RESULTS.md, "Why 12").
-DERIVATIVES_MAX_COORDINATES = 12
-
-
 #: The generated functions the FMU runtime calls (c_runtime/fmugen_model.c: forward dynamics and
 #: energy; with exact derivatives also fmugen_jacobian.c's and the symplectic integrator's).
 FMU_FUNCTIONS = ("forward_dynamics", "energy")
 FMU_DERIVATIVE_FUNCTIONS = ("mass_matrix", "forward_dynamics_derivatives", "energy_derivatives",
                             "lagrangian_derivatives")
 #: What a floating base's FMU calls besides: der(q) from the velocity (the quaternion kinematics),
-#: and the centre of mass and the momentum of its outputs.
+#: and the centre of mass and the momentum of its outputs; with exact derivatives der(q)'s
+#: Jacobians. It has no symplectic integrator (whose Newton step is in q and dq/dt = qd), hence
+#: neither M nor the second derivatives.
 FMU_FLOATING_FUNCTIONS = ("configuration_rate", "center_of_mass", "centroidal_momentum")
+FMU_FLOATING_DERIVATIVE_FUNCTIONS = ("forward_dynamics_derivatives", "energy_derivatives",
+                                     "configuration_rate_derivatives")
 #: What an FMU with contact points calls besides: the outputs contact.<point>.force and .penetration.
 FMU_CONTACT_FUNCTIONS = ("contact_forces", "contact_penetration")
 
@@ -49,11 +45,16 @@ def fmu_code(derivatives: bool = True, floating_base: bool = False, contacts: bo
     """The generated C an FMU carries: the forward dynamics and the energy and, with
     ``derivatives``, their derivatives (directional derivatives, the symplectic integrator's
     Newton step with M and the second derivatives), with a ``floating_base`` the configuration's
-    rate, with ``contacts`` the contact forces and depths; nothing the runtime does not call (M, S, g, ID, kinematics and the regressors are the C
-    library's, ``fmugen c``)."""
+    rate (and its Jacobians; the derivatives are in the NQ entries of q, the FMU's states), with
+    ``contacts`` the contact forces and depths; nothing the runtime does not call (M, S, g, ID,
+    kinematics and the regressors are the C library's, ``fmugen c``)."""
+    contact = FMU_CONTACT_FUNCTIONS if contacts else ()
+    if floating_base:
+        return CConfig(regressor=False, derivatives=derivatives, configuration_derivatives=True,
+                       functions=FMU_FUNCTIONS + FMU_FLOATING_FUNCTIONS
+                       + (FMU_FLOATING_DERIVATIVE_FUNCTIONS if derivatives else ()) + contact)
     return CConfig(regressor=False, derivatives=derivatives, lagrangian_derivatives=derivatives,
-                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ())
-                   + (FMU_FLOATING_FUNCTIONS if floating_base else ()) + (FMU_CONTACT_FUNCTIONS if contacts else ()))
+                   functions=FMU_FUNCTIONS + (FMU_DERIVATIVE_FUNCTIONS if derivatives else ()) + contact)
 
 
 #: The generated C of an FMU with exact derivatives.
@@ -61,29 +62,18 @@ FMU_CODE = fmu_code(True)
 
 
 def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
-    """Whether an FMU of ``dyn`` includes exact derivatives: ``derivatives`` if given, else
-    whether the model has at most :data:`DERIVATIVES_MAX_COORDINATES` coordinates. Leaving them
-    out by default is said in a :class:`~fmugen.errors.FmugenNote`. A floating base has none
-    yet: its FMU is built without them, and ``derivatives=True`` is a :class:`BuildError`."""
-    if dyn.floating_base:  # (no derivatives in the tangent space yet: derive/free_flyer.py)
+    """Whether an FMU of ``dyn`` includes exact derivatives: ``derivatives`` if given, else yes,
+    whatever the size (their code grows as n^2: the symplectic integrator's second derivatives
+    from the velocity recursion, derive/recursions.py; the solves of forward dynamics' by loops
+    above ``CConfig.unrolled_max`` coordinates, codegen/solve.py; build times: bench/RESULTS.md,
+    "Derivatives at scale"). With contact points there are none yet (the symplectic integrator's
+    phi has no contact forces): their FMU is built without them, and ``derivatives=True`` is a :class:`BuildError`."""
+    if dyn.model.contacts:  # (the symplectic integrator's phi has no contact forces: codegen/derivatives.py)
         if derivatives:
-            raise BuildError(f"{dyn.name}: exact derivatives of a floating base are not available yet; "
-                             "build without --derivatives")
+            raise BuildError(f"{dyn.name}: an FMU with contact points has no exact derivatives yet (its C library "
+                             "has them: fmugen c); build without --derivatives")
         return False
-    if dyn.model.contacts:  # (the derivative functions have no contact terms yet: derive/contact.py)
-        if derivatives:
-            raise BuildError(f"{dyn.name}: exact derivatives with contact points are not available yet; "
-                             "build without --derivatives")
-        return False
-    if derivatives is not None:
-        return bool(derivatives)
-    if dyn.dof <= DERIVATIVES_MAX_COORDINATES:
-        return True
-    warnings.warn(f"{dyn.name}: {dyn.dof} coordinates: the FMU leaves out exact derivatives (directional and "
-                  f"adjoint derivatives, the symplectic integrator: more than {DERIVATIVES_MAX_COORDINATES} "
-                  "coordinates make them slow to generate and compile); --derivatives includes them",
-                  FmugenNote, stacklevel=3)
-    return False
+    return True if derivatives is None else bool(derivatives)
 
 
 #: The runtime file of joint stops and effort clips: only an FMU that has them carries it (it compiles to
@@ -179,7 +169,7 @@ def fmu_contents(dyn: Dynamics, platforms: tuple[str, ...] = ("x86_64-linux",),
 #: The FMU's copy of the report has the equations, operation counts and verification for models
 #: of at most this many coordinates; above, its tables and tree only (the equations of a humanoid
 #: are megabytes of intermediates, and making them would cost more than the rest of the build).
-DOCUMENTED_MAX_COORDINATES = DERIVATIVES_MAX_COORDINATES
+DOCUMENTED_MAX_COORDINATES = 12
 
 
 def documentation(dyn: Dynamics) -> dict[str, bytes]:
@@ -234,8 +224,7 @@ def build_fmu(dyn: Dynamics, path: str | Path, platforms: tuple[str, ...] = ("x8
         Include exact derivatives: fmi2GetDirectionalDerivative, fmi3GetDirectionalDerivative
         and fmi3GetAdjointDerivative, and the symplectic integrator (``solver.integrator = 3``).
         Without them those functions return an error and the integrator is not offered.
-        ``None`` (the default): include them for models of at most
-        :data:`DERIVATIVES_MAX_COORDINATES` coordinates (:func:`fmu_derivatives`).
+        ``None`` (the default): include them (:func:`fmu_derivatives`).
     arrays
         FMI 3 only: also offer q, qd and u as Float64 arrays (``<Dimension>``) next to their
         scalars, sharing their values (:func:`~fmugen.fmu.arrays.array_table`); an

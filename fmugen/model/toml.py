@@ -22,6 +22,7 @@ from .dh import dh_frames
 from .dimensions import check_dimensions
 from .experiment import START_KEYS, read_experiment
 from .names import c_stem, is_identifier, is_reserved
+from .toml_contacts import toml_contacts
 from .units import parse_unit
 
 if sys.version_info >= (3, 11):
@@ -354,8 +355,7 @@ def read_toml_model(path: Path) -> Model:
     """Read and validate a TOML model file (see docs/model-files.md)."""
     reader = _Reader(path)
     data = load_toml(path)
-    reader.check_keys("", data, {"model", "parameters", "links", "lagrangian", "forces", "experiment", "base"},
-                      {"model"})
+    reader.check_keys("", data, {"model", "parameters", "links", "lagrangian", "forces", "contacts", "experiment", "base"}, {"model"})
     head = reader.check_keys("model", data["model"], _MODEL_KEYS)
     name = head.get("name", path.stem)
     if not is_identifier(name):
@@ -407,8 +407,8 @@ def read_toml_model(path: Path) -> Model:
         forces = reader.forces(data.get("forces", {}), [l.name for l in links])
         base = reader.floating_base(data["base"]) if floating else None
         check_dimensions(path, data, parameters)
-        return Model(name, description, str(path), parameters, coords, gravity, links=links,
-                     drives=drives, forces=forces, metadata=metadata, experiment=experiment, floating_base=base)
+        return toml_contacts(path, data, Model(name, description, str(path), parameters, coords, gravity, links=links,
+                     drives=drives, forces=forces, metadata=metadata, experiment=experiment, floating_base=base))
     if "gravity" in head or "dh_convention" in head:
         raise reader.fail("model.gravity" if "gravity" in head else "model.dh_convention",
                           "not used by a [lagrangian] model (write gravity into the potential)")
@@ -416,5 +416,5 @@ def read_toml_model(path: Path) -> Model:
         raise reader.fail("forces", "external forces need [[links]] (write them into lagrangian.forces)")
     coords, lag = reader.lagrangian(data["lagrangian"])
     check_dimensions(path, data, parameters)
-    return Model(name, description, str(path), parameters, coords, gravity, lagrangian=lag, metadata=metadata,
-                 experiment=experiment)
+    return toml_contacts(path, data, Model(name, description, str(path), parameters, coords, gravity, lagrangian=lag,
+                                           metadata=metadata, experiment=experiment))
