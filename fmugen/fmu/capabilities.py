@@ -154,3 +154,10 @@ def markdown() -> str:
         where = "ME, CS" if c.interfaces == _BOTH else ("ME" if c.interfaces == _ME else "CS")
         lines.append(f"| {cell(c, c.fmi2)} | {cell(c, c.fmi3)} | {where} | {c.runtime} |")
     return "\n".join(lines) + "\n"
+
+
+def symplectic_possible(dyn) -> bool:
+    """Whether a model (:class:`~fmugen.derive.Dynamics`) can have the symplectic integrator at
+    all: its Newton step is in q with dq/dt = qd (a floating base's v is not) and its phi has no
+    contact forces; with exact derivatives its FMU then offers it."""
+    return not dyn.floating_base and not dyn.model.contacts

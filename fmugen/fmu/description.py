@@ -13,10 +13,10 @@ from xml.sax.saxutils import quoteattr
 from ..derive import Dynamics
 from ..model.units import parse_unit
 from ..resources import render
-from .capabilities import FMI_VERSIONS, capability_attributes
+from .capabilities import FMI_VERSIONS, capability_attributes, symplectic_possible
 from .arrays import Array
 from .variables import (INTEGRATORS, LOG_CATEGORIES, QUATERNION, SOLVER_RANGES, Variable, dependencies, integrators,
-                        slots, symplectic_possible)
+                        slots)
 
 #: The generated header that gives the runtime its model (see templates/model_config.h.j2).
 CONFIG_HEADER = "fmugen_model_config.h"

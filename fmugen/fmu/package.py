@@ -73,7 +73,7 @@ def fmu_derivatives(dyn: Dynamics, derivatives: bool | None = None) -> bool:
     from the velocity recursion, derive/recursions.py; the solves of forward dynamics' by loops
     above ``CConfig.unrolled_max`` coordinates, codegen/solve.py; build times: bench/RESULTS.md,
     "Derivatives at scale"). With contact points they include the contact forces' terms; such an
-    FMU, like a floating base's, has no symplectic integrator (:func:`~fmugen.fmu.variables.symplectic_possible`)."""
+    FMU, like a floating base's, has no symplectic integrator (:func:`~fmugen.fmu.capabilities.symplectic_possible`)."""
     return True if derivatives is None else bool(derivatives)
 
 

@@ -49,16 +49,10 @@ INTEGRATORS = (
 )
 
 
-def symplectic_possible(dyn: Dynamics) -> bool:
-    """Whether a model can have the symplectic integrator at all: its Newton step is in q with
-    dq/dt = qd (a floating base's v is not) and its phi has no contact forces."""
-    return not dyn.floating_base and not dyn.model.contacts
-
-
 def integrators(derivatives: bool = True, symplectic: bool = True) -> tuple[Integrator, ...]:
     """The items of :data:`INTEGRATORS` an FMU with (``derivatives``) or without exact
     derivatives offers: without them, those that need them are left out; a model that cannot
-    have the symplectic integrator (``symplectic`` False: :func:`symplectic_possible`) leaves
+    have the symplectic integrator (``symplectic`` False: :func:`~fmugen.fmu.capabilities.symplectic_possible`) leaves
     them out either way."""
     return tuple(i for i in INTEGRATORS if (derivatives and symplectic) or not i.derivatives)
 

@@ -14,6 +14,9 @@
 /* 1: the generated derivative functions are there (directional and adjoint derivatives, the
  * symplectic integrator); 0: the FMU was built without them (fmugen build --no-derivatives) */
 #define FMUGEN_DERIVATIVES 1
+/* 1: the symplectic integrator is there: exact derivatives, a fixed base (its Newton step is in q
+ * and dq/dt = qd) and no contact points (its phi has no contact forces) */
+#define FMUGEN_SYMPLECTIC 1
 
 /* slots of the instance's real array; the value reference of a Real is its slot */
 #define FMUGEN_SLOT_Q 0
