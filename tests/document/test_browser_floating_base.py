@@ -24,7 +24,7 @@ def _drawn(page, view: str, selector: str) -> list[float]:
 
 def test_the_drawn_base_follows_the_simulated_base(browser, tmp_path):
     fmu = fmugen.build_fmu(fmugen.load_model(DATA / "double_pendulum.urdf", floating_base=True), tmp_path / "fb.fmu",
-                           fmi_version=3)
+                           fmi_version=3, derivatives=False)
     out, csv = tmp_path / "anim.html", tmp_path / "run.csv"
     fmugen.simulate(fmu, 0.6, 1e-3, {"qd[1]": 0.5, "qd[6]": 1.0}, energy=False, animate_file=out, output_file=csv)
     rows = np.genfromtxt(csv, delimiter=",", names=True, deletechars="")

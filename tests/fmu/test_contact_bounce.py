@@ -28,7 +28,7 @@ def ball(tmp_path_factory, request):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = fmugen.load_model(folder / "ball.urdf", floating_base=True, contacts="collision-spheres")
-        return fmugen.build_fmu(model, folder / "ball.fmu", fmi_version=request.param)
+        return fmugen.build_fmu(model, folder / "ball.fmu", fmi_version=request.param, derivatives=False)
 
 
 def simulate(fmu, stop, **starts):

@@ -28,7 +28,7 @@ def box(folder, gravity=None):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = fmugen.load_model(folder / "box.urdf", floating_base=True, contact=CORNERS, gravity=gravity)
-        return fmugen.build_fmu(model, folder / "box.fmu")
+        return fmugen.build_fmu(model, folder / "box.fmu", derivatives=False)
 
 
 def run(fmu, stop, **starts):
@@ -70,7 +70,7 @@ def test_under_cvode_the_box_stops_and_rests_where_co_simulation_has_it(tmp_path
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = fmugen.load_model(tmp_path / "box.urdf", floating_base=True, contact=CORNERS)
-        fmu = fmugen.build_fmu(model, tmp_path / "box.fmu", fmi_version=version)
+        fmu = fmugen.build_fmu(model, tmp_path / "box.fmu", fmi_version=version, derivatives=False)
     starts = {"q[3]": REST, "qd[1]": 2.0, "contact.static_friction": 0.5, "contact.dynamic_friction": 0.5}
     me = simulate_fmu(fmu, fmi_type="ModelExchange", solver="CVode", relative_tolerance=1e-10, stop_time=0.8,
                       output_interval=1e-3, start_values=starts, output=["q[1]", "q[3]", "qd[1]"])

@@ -39,7 +39,7 @@ def test_go1_held_by_a_pd_controller_through_the_inputs_stands_for_5_s(tmp_path)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model = fmugen.load_model(URDF, floating_base=True, contacts="collision-spheres")
-        fmu = fmugen.build_fmu(model, tmp_path / "go1.fmu")
+        fmu = fmugen.build_fmu(model, tmp_path / "go1.fmu", derivatives=False)
     md = read_model_description(fmu)
     vr = {v.name: v.valueReference for v in md.modelVariables}
     names = [c.name for c in model.coordinates]
@@ -91,7 +91,7 @@ def test_the_locked_go1_stands_under_cvode_as_in_co_simulation(tmp_path):
         warnings.simplefilter("ignore")
         model = fmugen.load_model(URDF, floating_base=True, contacts="collision-spheres", lock=POSE)
         dyn = fmugen.derive(model)
-        fmus = [fmugen.build_fmu(dyn, tmp_path / f"go1_{v}.fmu", fmi_version=v) for v in (2, 3)]
+        fmus = [fmugen.build_fmu(dyn, tmp_path / f"go1_{v}.fmu", fmi_version=v, derivatives=False) for v in (2, 3)]
     starts = {"q[3]": standing_height() + 0.05}  # the lowest foot 5 cm above the ground
     feet = [f"contact.{c.name}.force[3]" for c in model.contacts]
     output = ["q[1]", "q[2]", "q[3]", *feet]

@@ -31,7 +31,7 @@ def test_a_locked_robot_dropped_from_5_cm_comes_to_rest_on_its_feet(robot, tmp_p
                                   lock=POSES[robot])
         dyn = fmugen.derive(model)
         lib = fmugen.compile_library(dyn, tmp_path / "c")
-        fmu = fmugen.build_fmu(dyn, tmp_path / f"{robot}.fmu")
+        fmu = fmugen.build_fmu(dyn, tmp_path / f"{robot}.fmu", derivatives=False)
     q0 = np.array([0, 0, 0, 0, 0, 0, 1.0])
     depth = lib.contact_penetration(q0)  # the feet's depth with the base at the origin
     start = {"q[3]": float(depth.max()) + 0.05}  # the lowest foot 5 cm above the ground

@@ -38,7 +38,7 @@ def model():
 @pytest.fixture(scope="module")
 def fmus(model, tmp_path_factory):
     folder = tmp_path_factory.mktemp("floating_fmu")
-    return {v: fmugen.build_fmu(model, folder / f"quadruped_fb{v}.fmu", fmi_version=v) for v in (2, 3)}
+    return {v: fmugen.build_fmu(model, folder / f"quadruped_fb{v}.fmu", fmi_version=v, derivatives=False) for v in (2, 3)}
 
 
 @pytest.fixture(scope="module")
@@ -91,8 +91,8 @@ def test_valid_and_laid_out_as_pinocchio(fmus, pinocchio_model, version):
     assert unit_of(var["der(q[4])"]) == "1/s" and unit_of(var["der(qd[1])"]) == "m/s2"
     derivatives = [d.variable.name for d in md.derivatives]
     assert derivatives == [f"der(q[{k}])" for k in range(1, pm.nq + 1)] + [f"der(qd[{k}])" for k in range(1, pm.nv + 1)]
-    # built without exact derivatives by default (19 coordinates: fmu/package.py's size rule;
-    # test_floating_base_directional.py builds them): dopri5 and rk4 only
+    # built without exact derivatives here (test_floating_base_directional.py builds them):
+    # dopri5 and rk4 only
     assert not md.modelExchange.providesDirectionalDerivative
     integrator = next(t for t in md.typeDefinitions if t.name == "Integrator")
     assert [i.name for i in integrator.items] == ["dopri5", "rk4"]

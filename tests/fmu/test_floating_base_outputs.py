@@ -35,7 +35,7 @@ GROUPS = {"base.position": 3, "base.quaternion": 4, "base.rpy": 3, "base.velocit
 def fmus(tmp_path_factory):
     dyn = fmugen.derive(fmugen.load_model(URDF, floating_base=True))
     folder = tmp_path_factory.mktemp("floating_outputs")
-    return {v: fmugen.build_fmu(dyn, folder / f"quadruped_fb{v}.fmu", fmi_version=v) for v in (2, 3)}
+    return {v: fmugen.build_fmu(dyn, folder / f"quadruped_fb{v}.fmu", fmi_version=v, derivatives=False) for v in (2, 3)}
 
 
 @pytest.fixture(scope="module")

@@ -75,7 +75,7 @@ def test_cli_start_sets_the_pose(tmp_path):
     """End to end: build the quadruped's FMU, simulate one step from a pose given as rpy."""
     urdf = Path(__file__).resolve().parent.parent / "data" / "quadruped.urdf"
     fmu = tmp_path / "q.fmu"
-    subprocess.run([sys.executable, "-m", "fmugen", "build", str(urdf), "--floating-base", "-o", str(fmu)],
+    subprocess.run([sys.executable, "-m", "fmugen", "build", str(urdf), "--floating-base", "--no-derivatives", "-o", str(fmu)],
                    check=True, capture_output=True)
     names = ",".join([f"q[{k}]" for k in range(1, 8)] + [f"base.rpy[{k}]" for k in (1, 2, 3)])
     run = [sys.executable, "-m", "fmugen", "simulate", str(fmu), "--stop-time", "1e-4", "--step", "1e-4",
