@@ -269,13 +269,17 @@ def articulated_body(tree, tau, armature, root: FloatingRoot | None = None) -> A
         A floating base (then :attr:`ArticulatedBody.base` is its acceleration), or ``None``.
     """
     options = choices(tree.joints)  # joint frames slid along their axes: the shortest recursion
-    if len(options) > 1:
-        def cost(delta: list) -> tuple[int, int]:
-            trial = on_tape(tree, tree.t.copy())
-            ops = trial.t.operations(list(_recorded(trial, slid(trial, delta), tau, armature, root).qdd), True)
-            return ops["adds"] + ops["muls"], sum(1 for d in delta if d != 0)
-        options = [min(options, key=cost)]
-    return _recorded(tree, slid(tree, options[0]), tau, armature, root)
+    if len(options) == 1:
+        return _recorded(tree, slid(tree, options[0]), tau, armature, root)
+    trials = []  # each choice recorded on a copy of the tape; the shortest copy is kept
+    for delta in options:
+        trial = on_tape(tree, tree.t.copy())
+        result = _recorded(trial, slid(trial, delta), tau, armature, root)
+        ops = trial.t.operations(list(result.qdd), True)
+        trials.append(((ops["adds"] + ops["muls"], sum(1 for d in delta if d != 0)), trial.t, result))
+    _, tape, result = min(trials, key=lambda trial: trial[0])  # (ties: the first, no slide)
+    tree.t.adopt(tape)
+    return result
 
 
 def _recorded(tree, frames, tau, armature, root: FloatingRoot | None = None) -> ArticulatedBody:

@@ -115,6 +115,16 @@ class Tape:
         other._expanded, other._counts = dict(self._expanded), dict(self._counts)
         return other
 
+    def adopt(self, other: "Tape") -> None:
+        """Take over what ``other``, a :meth:`copy` of this tape recorded on since, holds: what
+        was tried on the copy and kept is then not recorded a second time."""
+        n = len(self.entries)
+        if len(other.entries) < n or (n and other.entries[n - 1] != self.entries[n - 1]):
+            raise ValueError("adopt: the other tape is not a copy of this one")
+        self.entries, self._index, self._position = other.entries, other._index, other._position
+        self._deps, self._varying = other._deps, other._varying
+        self._expanded, self._counts = other._expanded, other._counts
+
     def vector(self, exprs: Iterable[sp.Expr]) -> list[sp.Expr]:
         """Record each component of a vector."""
         return [self(e) for e in exprs]
