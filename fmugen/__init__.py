@@ -11,12 +11,12 @@ model's dynamics, through the functions re-exported here.
 """
 from __future__ import annotations
 
-import importlib
 import sys
 import types
 from typing import TYPE_CHECKING
 
 from ._version import __version__
+from .lazy import lazy_names
 
 #: Each public name and the module it lives in. They are imported on first use, so that a
 #: command that needs no derivation (``fmugen simulate X.fmu``, ``--help``) does not import SymPy.
@@ -46,13 +46,7 @@ if TYPE_CHECKING:  # what a type checker and an IDE read; at run time the names 
     from .sweep import sweep
 
 
-def __getattr__(name: str) -> object:
-    """A public name, imported from its module on first use (PEP 562)."""
-    if name not in _EXPORTS:
-        raise AttributeError(f"module 'fmugen' has no attribute {name!r}")
-    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_names(__name__, _EXPORTS)
 
 
 def __dir__() -> list[str]:

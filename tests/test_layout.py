@@ -20,7 +20,7 @@ PACKAGE = ROOT / "fmugen"
 
 #: Rank of each top-level part; a module may import parts of its own rank or lower only.
 RANKS = {
-    "_version": 0, "errors": 0, "files": 0, "resources": 0,
+    "_version": 0, "errors": 0, "files": 0, "resources": 0, "lazy": 0,
     "model": 1, "derive": 2, "codegen": 3, "fmu": 4, "library": 4, "library_build": 4, "document": 4,
     "pipeline": 5, "simulate": 6, "identification": 6, "run": 6, "sweep": 6, "ssp": 6, "reference": 6, "cli": 7, "commands": 7, "__main__": 8, "__init__": 8,
 }

@@ -6,7 +6,7 @@ one table of variables), capabilities (the one table of what the FMU supports), 
 """
 from __future__ import annotations
 
-import importlib
+from ..lazy import lazy_names
 
 #: Each public name and the module it lives in, imported on first use (PEP 562), so that the
 #: command line's parser can read this stage's constants without importing SymPy.
@@ -18,10 +18,4 @@ _EXPORTS = {
 __all__ = sorted(_EXPORTS)
 
 
-def __getattr__(name: str) -> object:
-    """A public name, imported from its module on first use."""
-    if name not in _EXPORTS:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_EXPORTS[name], __name__), name)
-    globals()[name] = value
-    return value
+__getattr__ = lazy_names(__name__, _EXPORTS)
