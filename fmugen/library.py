@@ -331,7 +331,7 @@ class Library:
         k = joint if isinstance(joint, int) else self.nv - len(self.joint_names) + list(self.joint_names).index(joint)
         if not 0 <= k < self.nv:
             raise ValueError(f"joint must be an index into qd (0..{self.nv - 1}), got {joint!r}")
-        after = np.ascontiguousarray(self._vec("qd", qd), dtype=self._dtype)
+        after = np.array(self._vec("qd", qd), dtype=self._dtype)  # (a copy: the C writes into it)
         u = np.zeros(self.nv + self.n_external) if u is None else self._vec("u", u, self.nv + self.n_external)
         inputs = [np.ascontiguousarray(a, dtype=self._dtype) for a in (self._params(params), self._vec("q", q, self.nq), u)]
         work = np.zeros(2 * self.nv, dtype=self._dtype)

@@ -41,5 +41,6 @@ def test_library_S_and_regressors_agree_with_pinocchio(hopper):
         tau = pin.rnea(pm, data, q, v, a)
         assert rel(lib.regressor(q, v, a) @ pi, tau) <= TOL
         assert rel(lib.base_regressor(q, v, a) @ pb, tau) <= TOL
-    header = (lib.path.parent / f"{lib.name}_dynamics.h").read_text()
+    header = "".join((lib.paths[fn].parent / f"{lib.name}_dynamics.h").read_text()  # (each function's own folder)
+                     for fn in ("coriolis_matrix", "regressor"))
     assert "NV x NV row-major: c = S qd" in header and "the floating base's first" in header

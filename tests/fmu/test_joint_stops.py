@@ -396,15 +396,11 @@ def _indicators(fmu: Path, starts: dict[str, float]) -> tuple[list[float], dict[
 
 
 @pytest.mark.slow
-def test_event_indicators_are_distances_and_the_resting_force(stop_fmu, rest_fmu):
+def test_event_indicators_are_distances_and_the_resting_force(rest_fmu):
     """Free: the signed distances to the limits (not signs); resting on the stop: its pushing
-    force, the gravity torque, not 0."""
-    import fmpy
-
-    if fmpy.read_model_description(stop_fmu).fmiVersion != "2.0":
-        pytest.skip("the FMI 2 instance shows it (FMI 3's indicators are the same C)")
-    z, _ = _indicators(stop_fmu, {"q[1]": 0.3})
-    assert z == pytest.approx([0.3 - LOWER, UPPER - 0.3], abs=1e-15)
+    force, the gravity torque, not 0 (an FMI 2 instance; FMI 3's indicators are the same C)."""
+    z, _ = _indicators(rest_fmu, {"q[1]": 0.3})
+    assert z == pytest.approx([0.3 - 0.1, 0.5 - 0.3], abs=1e-15)
     z, values = _indicators(rest_fmu, {"q[1]": 0.1, "stops.restitution": 0.0})
     gravity = 1.0 * G * L / 2 * np.sin(0.1)
     assert values["stop_mode[1]"] == -1.0
