@@ -19,7 +19,8 @@ derivatives), so the quadrature error, O(h⁴), stays below the integrator's. Th
 over each step, as they are in the run: the FMU holds them in co-simulation, and FMPy sets them
 only at communication points in model exchange too. A non-conservative force that is even in
 q̇ (a constant force written into a Lagrangian's ``forces``) would count as conservative and
-show up in the balance. Without a
+show up in the balance; so do the parts of ground contact forces that are not odd in q̇ (the
+damping times the sliding friction, the clipping at f_n = 0), which the result then says. Without a
 model-exchange interface only ``∫ q̇ᵀu dt`` (trapezoidal) is available, and the result says so.
 """
 from __future__ import annotations
@@ -40,6 +41,7 @@ class Layout:
     velocity: tuple[int, ...]
     inputs: tuple[str, ...]
     u_velocity: tuple[int, ...]  # -1 for inputs other than u[k] (external forces)
+    contacts: bool = False  # the FMU has ground contact points (outputs contact.<point>.penetration)
 
     @staticmethod
     def of(fmu: Unpacked) -> "Layout | None":
@@ -53,8 +55,9 @@ class Layout:
             return None
         index = {s: i for i, s in enumerate(states)}
         inputs = tuple(fmu.names("input"))
+        contacts = any(n.startswith("contact.") and n.endswith(".penetration") for n in fmu.variables)
         return Layout(states, tuple(i for i, s in enumerate(states) if s.startswith("qd[")), inputs,
-                      tuple(index.get("qd" + n[1:], -1) if n.startswith("u[") else -1 for n in inputs))
+                      tuple(index.get("qd" + n[1:], -1) if n.startswith("u[") else -1 for n in inputs), contacts)
 
     def record(self) -> list[str]:
         """The variables a run must record for the balance."""
@@ -208,6 +211,7 @@ class EnergyResult:
     dissipated: float
     max_kinetic: float
     complete: bool = True
+    contacts: bool = False
 
     def _relative(self, value: float) -> str:
         return f" ({value / self.max_kinetic:.3e} of max T)" if self.max_kinetic > 0 else " (T = 0 throughout)"
@@ -223,8 +227,12 @@ class EnergyResult:
             return [f"energy drift max|E - E0| = {self.drift:.3e} J{self._relative(self.drift)}"
                     " (no inputs, no friction)"]
         balance = f"{self.balance:.3e} J{self._relative(self.balance)}"
-        return [f"energy balance max|E - E0 - ∫q̇ᵀ(u - f) dt| = {balance}",
-                f"  work of the inputs {self.work_inputs:.6g} J, dissipated by friction {self.dissipated:.6g} J"]
+        lines = [f"energy balance max|E - E0 - ∫q̇ᵀ(u - f) dt| = {balance}",
+                 f"  work of the inputs {self.work_inputs:.6g} J, dissipated by friction {self.dissipated:.6g} J"]
+        if self.contacts:  # (f is the part of the forces odd in q̇: module docstring)
+            lines.append("  with contact points f counts their damping and sliding friction only where odd in q̇: "
+                         "the balance is approximate, not a measure of the integrator's error")
+        return lines
 
 
 class EnergyBalance:
@@ -278,4 +286,5 @@ class EnergyBalance:
         """The balance so far."""
         conservative = self.inputs_zero and self.friction_zero
         return EnergyResult(conservative, float(self.drift), float(self.balance), float(self.work_in),
-                            float(self.dissipated), float(self.max_t), complete=self.probe is not None)
+                            float(self.dissipated), float(self.max_t), complete=self.probe is not None,
+                            contacts=self.layout.contacts)
