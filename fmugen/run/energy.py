@@ -42,6 +42,7 @@ class Layout:
     inputs: tuple[str, ...]
     u_velocity: tuple[int, ...]  # -1 for inputs other than u[k] (external forces)
     contacts: bool = False  # the FMU has ground contact points (outputs contact.<point>.penetration)
+    stops: bool = False  # the FMU has joint stops (outputs stop_mode[k])
 
     @staticmethod
     def of(fmu: Unpacked) -> "Layout | None":
@@ -56,8 +57,10 @@ class Layout:
         index = {s: i for i, s in enumerate(states)}
         inputs = tuple(fmu.names("input"))
         contacts = any(n.startswith("contact.") and n.endswith(".penetration") for n in fmu.variables)
+        stops = any(n.startswith("stop_mode[") for n in fmu.variables)
         return Layout(states, tuple(i for i, s in enumerate(states) if s.startswith("qd[")), inputs,
-                      tuple(index.get("qd" + n[1:], -1) if n.startswith("u[") else -1 for n in inputs), contacts)
+                      tuple(index.get("qd" + n[1:], -1) if n.startswith("u[") else -1 for n in inputs), contacts,
+                      stops)
 
     def record(self) -> list[str]:
         """The variables a run must record for the balance."""
@@ -212,6 +215,7 @@ class EnergyResult:
     max_kinetic: float
     complete: bool = True
     contacts: bool = False
+    stops: bool = False
 
     def _relative(self, value: float) -> str:
         return f" ({value / self.max_kinetic:.3e} of max T)" if self.max_kinetic > 0 else " (T = 0 throughout)"
@@ -224,14 +228,18 @@ class EnergyResult:
             return [f"{head} = {value:.3e} J{self._relative(value)}",
                     "  friction and external forces not included (the FMU has no model-exchange interface)"]
         if self.conservative:
-            return [f"energy drift max|E - E0| = {self.drift:.3e} J{self._relative(self.drift)}"
-                    " (no inputs, no friction)"]
-        balance = f"{self.balance:.3e} J{self._relative(self.balance)}"
-        lines = [f"energy balance max|E - E0 - ∫q̇ᵀ(u - f) dt| = {balance}",
-                 f"  work of the inputs {self.work_inputs:.6g} J, dissipated by friction {self.dissipated:.6g} J"]
+            lines = [f"energy drift max|E - E0| = {self.drift:.3e} J{self._relative(self.drift)}"
+                     " (no inputs, no friction)"]
+        else:
+            balance = f"{self.balance:.3e} J{self._relative(self.balance)}"
+            lines = [f"energy balance max|E - E0 - ∫q̇ᵀ(u - f) dt| = {balance}",
+                     f"  work of the inputs {self.work_inputs:.6g} J, dissipated by friction {self.dissipated:.6g} J"]
         if self.contacts:  # (f is the part of the forces odd in q̇: module docstring)
             lines.append("  with contact points f counts their damping and sliding friction only where odd in q̇: "
                          "the balance is approximate, not a measure of the integrator's error")
+        if self.stops:
+            lines.append("  with joint stops the energy an impact or a penalty stop takes is not in f: "
+                         "the balance includes it")
         return lines
 
 
@@ -287,4 +295,4 @@ class EnergyBalance:
         conservative = self.inputs_zero and self.friction_zero
         return EnergyResult(conservative, float(self.drift), float(self.balance), float(self.work_in),
                             float(self.dissipated), float(self.max_t), complete=self.probe is not None,
-                            contacts=self.layout.contacts)
+                            contacts=self.layout.contacts, stops=self.layout.stops)
