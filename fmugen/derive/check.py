@@ -32,13 +32,15 @@ _FUNCTIONS = {
 }
 
 
-def _evaluate(expr: sp.Expr, values: dict[sp.Symbol, object]):
-    """``expr`` with numpy arrays (or floats) for its symbols."""
+def evaluate(expr: sp.Expr, values: dict[sp.Symbol, object]):
+    """``expr`` with numpy arrays (or floats) for its symbols, walked in NumPy (a tape entry is a
+    few operations; anything but sums, products, powers and the common functions goes through
+    SymPy's own translation)."""
     if expr.is_Symbol:
         return values[expr]
     if expr.is_Atom:
         return float(expr)  # a number, or pi
-    args = [_evaluate(a, values) for a in expr.args]
+    args = [evaluate(a, values) for a in expr.args]
     if expr.is_Add:
         return sum(args[1:], args[0])
     if expr.is_Mul:
@@ -67,10 +69,10 @@ def mass_matrices(dyn: Dynamics, q: np.ndarray) -> np.ndarray:
     with np.errstate(all="ignore"):
         for i in tape.closure(list(M)):
             symbol, rhs = tape.entries[i]
-            values[symbol] = _evaluate(rhs, values)
+            values[symbol] = evaluate(rhs, values)
         for r in range(n):
             for c in range(n):
-                out[:, r, c] = np.broadcast_to(_evaluate(M[r, c], values), (k,))
+                out[:, r, c] = np.broadcast_to(evaluate(M[r, c], values), (k,))
     return out
 
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..derive import Dynamics
+from ..derive.check import evaluate
 
 #: A relative difference below this passes (far above double round-off, far below a wrong term).
 TOLERANCE = 1e-8
@@ -82,38 +83,6 @@ def _moved(dyn: Dynamics, q: np.ndarray, qd: np.ndarray, h: float) -> np.ndarray
     return np.array([integrate(a, h * b, True) for a, b in zip(q, qd)])
 
 
-#: NumPy's function for each SymPy function a tape entry may call.
-_FUNCTIONS = {"sin": np.sin, "cos": np.cos, "tan": np.tan, "exp": np.exp, "log": np.log, "tanh": np.tanh,
-              "Abs": np.abs, "sign": np.sign, "atan2": np.arctan2}
-
-
-def _value(e, env: dict):
-    """A tape expression's value from its symbols' values in ``env`` (arrays of the states)."""
-    if e.is_Symbol:
-        return env[e]
-    if e.is_number:  # (pi, E, and constant sub-expressions as well as numbers)
-        return float(e)
-    name = type(e).__name__
-    if not (e.is_Add or e.is_Mul or e.is_Pow or name in _FUNCTIONS):
-        # anything else a model may hold (a Piecewise of a contact law, asin, ...): SymPy's own
-        # translation to NumPy, over the node's symbols
-        import sympy as sp
-
-        symbols = sorted(e.free_symbols, key=str)
-        return sp.lambdify(symbols, e, "numpy")(*(env[x] for x in symbols))
-    args = [_value(a, env) for a in e.args]
-    if e.is_Add:
-        return sum(args[1:], args[0])
-    if e.is_Mul:
-        product = args[0]
-        for a in args[1:]:
-            product = product * a
-        return product
-    if e.is_Pow:
-        return args[0] ** args[1]
-    return _FUNCTIONS[name](*args)
-
-
 def _evaluate(tape, exprs: list, values: dict) -> list:
     """``exprs`` at the states of ``values``, each tape entry they read computed once, in order.
 
@@ -123,8 +92,8 @@ def _evaluate(tape, exprs: list, values: dict) -> list:
     env = dict(values)
     for i in tape.closure(list(exprs)):
         symbol, rhs = tape.entries[i]
-        env[symbol] = _value(rhs, env)
-    return [_value(e, env) for e in exprs]
+        env[symbol] = evaluate(rhs, env)
+    return [evaluate(e, env) for e in exprs]
 
 
 def _matrices(dyn: Dynamics, names: tuple[str, ...], values: dict, m: int) -> dict[str, np.ndarray]:
