@@ -188,27 +188,29 @@ def _twice(tape: Tape, e: sp.Expr) -> sp.Expr:
 
 def _jacobians(dyn: Dynamics, configuration: bool) -> Jacobians:
     n = dyn.nv
-    tangents = _Tangents(dyn.program.tape)
+    t = dyn.program.tape
+    tangents = _Tangents(t)
     out = dyn.program.outputs
-    tau = list(inverse_dynamics_vector(dyn))
     T, U = out["T"][0], out["U"][0]
     directions = q_directions(dyn, configuration)
     Qc = list(out["Q_contact"]) if "Q_contact" in out else []
-    cols_q = [tangents.derivatives([*tau, T, U, *Qc], x) for x in directions]
-    if dyn.model.lagrangian is None and dyn.model.links and not dyn.floating_base:
-        # a fixed kinematic tree: tau = M qdd + S qd + g + f - J^T F with the Christoffel S, so
-        # d(S qd)/dqd = 2 S (the Christoffel symbols are symmetric); only the friction f = -Q
-        # (and T) need tangents in qd. About half the work of differentiating the recursion. (A
-        # floating base's S, Pinocchio's Coriolis matrix in the base-frame velocity, has no such
-        # symmetry: its tangents in v are taken of the recursion.)
-        t = dyn.program.tape
-        S = out["S"]
-        friction = [-e for e in dyn.Q]
-        cols_qd = []
-        for i, x in enumerate(dyn.qd):
-            d = tangents.derivatives([*friction, T, *Qc], x)
-            cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + d[n:])
+    if "tau_q" in out and dyn.model.lagrangian is None:
+        # a tree: the Newton-Euler vector's derivatives by its analytical recursion
+        # (fmugen/derive/rnea_derivatives.py, O(1) entries per pair of joints on a path); tangents
+        # only of the rest of tau (friction, J^T F), of T, U and of the contact forces
+        Qe = out["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
+        rest = [-(a + b) for a, b in zip(friction_force(dyn), Qe)]
+        ne_q = out["tau_q_configuration" if configuration and dyn.floating_base else "tau_q"]
+        cols_q = [tangents.derivatives([*rest, T, U, *Qc], x) for x in directions]
+        cols_q = [[t(ne_q[k, i] + col[k]) for k in range(n)] + col[n:] for i, col in enumerate(cols_q)]
+        if dyn.floating_base:
+            cols_qd = [tangents.derivatives([*rest, T, *Qc], x) for x in dyn.qd]
+            cols_qd = [[t(out["tau_v"][k, i] + col[k]) for k in range(n)] + col[n:] for i, col in enumerate(cols_qd)]
+        else:
+            cols_qd = _velocity_columns(dyn, tangents, T, Qc)
     else:
+        tau = list(inverse_dynamics_vector(dyn))
+        cols_q = [tangents.derivatives([*tau, T, U, *Qc], x) for x in directions]
         cols_qd = [tangents.derivatives([*tau, T, *Qc], x) for x in dyn.qd]
     Qe = list(out["Q_ext"]) if dyn.inputs else []
     cols_F = [tangents.derivatives(Qe, w) for w in dyn.inputs]
@@ -223,6 +225,24 @@ def _jacobians(dyn: Dynamics, configuration: bool) -> Jacobians:
         dQc_dq=sp.Matrix(n, nd, lambda k, i: cols_q[i][n + 2 + k] if Qc else 0),
         dQc_dqd=sp.Matrix(n, n, lambda k, i: cols_qd[i][n + 1 + k] if Qc else 0),
     )
+
+
+def _velocity_columns(dyn: Dynamics, tangents: _Tangents, T: sp.Expr, Qc: list) -> list[list]:
+    """A fixed tree's ``d tau / d qd`` columns (then ``dT/dqd`` and the contact forces').
+
+    ``tau = M qdd + S qd + g + f - J^T F`` with the Christoffel S, so ``d(S qd)/dqd = 2 S`` (the
+    Christoffel symbols are symmetric); only the friction ``f = -Q`` (and T) need tangents in qd.
+    (A floating base's S, Pinocchio's Coriolis matrix in the base-frame velocity, is not
+    Christoffel's: :func:`fmugen.derive.free_flyer._tau_derivatives` corrects its base columns.)
+    """
+    n, t = dyn.nv, dyn.program.tape
+    S = dyn.program.outputs["S"]
+    friction = [-e for e in dyn.Q]
+    cols_qd = []
+    for i, x in enumerate(dyn.qd):
+        d = tangents.derivatives([*friction, T, *Qc], x)
+        cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + d[n:])
+    return cols_qd
 
 
 def energy_gradients(dyn: Dynamics, J: Jacobians) -> tuple[sp.Matrix, sp.Matrix, sp.Matrix]:

@@ -62,6 +62,7 @@ from ..model import Body, Frame, Model, acceleration_symbols
 from .articulated import FloatingRoot, articulated_body, force_input_symbols, representable
 from .newton_euler import accelerations, body_forces, cheaper
 from .recursions import _Tree, force_inputs
+from .rnea_derivatives import position_derivatives
 from .spatial import Inertia, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot, spin
 from .tape import DeferredOutputs, KinematicFrame, Program, Tape
 
@@ -166,10 +167,15 @@ class _FreeFlyer:
         alpha, acc, U = root
         candidates = [(f, self.body.wrench(t, acc, U, (alpha, self.omega) if euler else None))
                       for euler, f in zip((False, True), body_forces(t, tree, a))]
-        return cheaper(t, [self._forces_up(f, fb) for f, fb in candidates], list, tree.values is None)
+        tau, forces = cheaper(t, [self._forces_up(f, fb) for f, fb in candidates], lambda c: c[0],
+                              tree.values is None)
+        if with_qdd and with_gravity:  # what the derivatives of inverse dynamics read
+            tree.inverse_dynamics = a, forces
+        return tau
 
-    def _forces_up(self, f: list, base: tuple) -> list:
-        """Per velocity entry, the forces ``f`` of the bodies and ``base`` of the base's, carried up."""
+    def _forces_up(self, f: list, base: tuple) -> tuple[list, list]:
+        """Per velocity entry, the forces ``f`` of the bodies and ``base`` of the base's, carried
+        up; and the joints' subtrees' forces (each in its joint's frame)."""
         tree, t, f = self.tree, self.t, list(f)
         tau: list = [sp.S.Zero] * len(f)
         n, F = list(base[0]), list(base[1])
@@ -181,7 +187,7 @@ class _FreeFlyer:
                 f[p] = (t.vector(add(f[p][0], up[0])), t.vector(add(f[p][1], up[1])))
             else:
                 n, F = t.vector(add(n, up[0])), t.vector(add(F, up[1]))
-        return [*F, *n, *tau]
+        return [*F, *n, *tau], f
 
     def coriolis_matrix(self) -> tuple[dict, list, list, list]:
         """S per joint pair (the fixed base's recursion with the base's motion at the root),
@@ -343,14 +349,70 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
             S[NV_BASE + joints[i].coordinate, NV_BASE + joints[k].coordinate] += mult[i] * mult[k] * val
         return S.applyfunc(t)
 
+    def tau_derivatives() -> dict[str, sp.Matrix]:
+        """``d tau / d q`` (tangent space, ``tau_q``; in the NQ entries of q, ``tau_q_configuration``)
+        and ``d tau / d v`` (``tau_v``) of the Newton-Euler vector, recorded when first read (by the
+        first derivatives), after S. See :func:`_tau_derivatives`."""
+        return _tau_derivatives(ff, outputs["M"], outputs["S"], mult)
+
     outputs.update(_centroidal(ff, total, outputs["M"], qd))
-    outputs = DeferredOutputs(outputs, ("tau", "cg", "c", "S"), newton_euler)
+    outputs = DeferredOutputs(outputs, ("tau", "cg", "c", "S"), newton_euler,
+                              later=((("tau_q", "tau_q_configuration", "tau_v"), tau_derivatives),))
 
     def velocity(name: str) -> list:
         """A frame's origin's velocity in the world: the base frame's of the recursions, turned by R."""
         return t.vector(matvec(ff.R, tree.frame_velocity(name)))
 
     return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv), velocity)
+
+
+def _tau_derivatives(ff: _FreeFlyer, M: sp.Matrix, S: sp.Matrix, mult: list) -> dict[str, sp.Matrix]:
+    """The derivatives of the inverse dynamics of a floating base, from the joints' analytical
+    recursion (:mod:`fmugen.derive.rnea_derivatives`) with the base as their root.
+
+    * In q: the joints' pairs as on a fixed base, and the base's rows ``e . G_i`` (the rate of
+      joint i's subtree force in the base frame). Moving the base moves nothing in its own frame
+      but the gravity ``g_b = R^T g``: as the root's acceleration is ``v' - g_b``,
+      ``d tau = -M[:, linear] d g_b``: in the tangent space, turning about ``e_k`` gives
+      ``d g_b = -e_k x g_b``; in the entries of q, ``d g_b / d quat`` of the quaternion's rotation
+      (and a shift of the position, nothing).
+    * In v: ``2 S`` but in the base's columns. The recursion's S takes the base's axes as moving
+      with the base (their rates ``V x e``), while a change of the base's velocity leaves its
+      parent, the world, at rest: ``d tau / d v = 2 S - M[:, base] [V x e]`` (the rates as
+      columns, in the order of v).
+    """
+    tree, t = ff.tree, ff.t
+    joints, nv = tree.joints, len(ff.qd)
+    d = position_derivatives(tree, at_root=True)
+    Dq = sp.zeros(nv, nv)
+    for (j, k), val in d.pairs.items():
+        Dq[NV_BASE + joints[j].coordinate, NV_BASE + joints[k].coordinate] += mult[j] * mult[k] * val
+    for i, _, _, G in d.at_root:
+        for r, x in enumerate([*G[1], *G[0]]):
+            Dq[r, NV_BASE + joints[i].coordinate] += mult[i] * x
+    Dc = sp.zeros(nv, nv + 1)  # in the entries of q: position, quaternion, joints
+    Dc[:, NQ_BASE:] = Dq[:, NV_BASE:]
+
+    def gravity_change(dg) -> list:
+        return [t(-sum((M[r, c] * dg[c] for c in range(3)), sp.S.Zero)) for r in range(nv)]
+
+    gb = tree.gravity
+    for k in range(3):
+        column = gravity_change([-x for x in cross([1 if r == k else 0 for r in range(3)], gb)])
+        for r in range(nv):
+            Dq[r, 3 + k] = column[r]
+    x, y, z, w = ff.q[3:7]
+    g_b = matvec(quaternion_rotation(x, y, z, w), ff.gravity_world, transpose=True)
+    for m, e in enumerate((x, y, z, w)):
+        column = gravity_change([sp.diff(c, e) for c in g_b])
+        for r in range(nv):
+            Dc[r, 3 + m] = column[r]
+    V = tree.base_velocity
+    rates = [cross_motion(V, e) for e in _base_axes()]
+    rates = sp.Matrix([[*r[1], *r[0]] for r in rates]).T.applyfunc(t)  # column c: V x e_c, in v's order
+    Dv = 2 * S
+    Dv[:, :NV_BASE] -= M[:, :NV_BASE] * rates
+    return {"tau_q": Dq.applyfunc(t), "tau_q_configuration": Dc.applyfunc(t), "tau_v": Dv.applyfunc(t)}
 
 
 def _centroidal(ff: _FreeFlyer, total: Inertia, M: sp.Matrix, qd) -> dict[str, sp.Matrix]:

@@ -49,6 +49,7 @@ from .articulated import articulated_body, force_input_symbols, representable
 from .joints import joint_tree, snapped
 from .newton_euler import accelerations, body_forces, cheaper
 from .regroup import regroup
+from .rnea_derivatives import position_derivatives
 from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot
 from .tape import DeferredOutputs, Program, Tape
 from .tree_results import kinematic_frames, kinetic_gradient
@@ -162,12 +163,7 @@ class _Tree:
         base's rows and columns of S, :mod:`fmugen.derive.free_flyer`)."""
         t, Sx = self.t, {}
         for i in self.down:
-            s = self.maps[i].axis
-            F = self.Ic[i].times(t, s)
-            Fdot = self.Ic_rate[i].times(t, s)
-            D = _sum(t, Fdot, tuple(t.vector(x) for x in cross_force(self.v[i], F)))
-            K = _sum(t, tuple(t.vector(x) for x in cross_force(s, self.hc[i])), self.Ic[i].times(t, self.sdot[i]))
-            P, Q = _sum(t, D, K, -1), _sum(t, D, K)
+            F, Fdot, P, Q = self.coriolis_vectors(i)
             k = i
             while True:
                 sk = self.maps[k].axis
@@ -184,6 +180,16 @@ class _Tree:
                 F, P, Q = (self.maps[k].force_up(x) for x in (F, P, Q))
                 k = parent
         return Sx
+
+    def coriolis_vectors(self, i: int) -> tuple[Spatial, Spatial, Spatial, Spatial]:
+        """``(F, Fdot, P, Q)`` of joint ``i`` in its frame: ``F = Ic s``, its rate ``Fdot`` along
+        the motion, ``P = D - K`` and ``Q = D + K`` (see the module docstring)."""
+        t, s = self.t, self.maps[i].axis
+        F = self.Ic[i].times(t, s)
+        Fdot = self.Ic_rate[i].times(t, s)
+        D = _sum(t, Fdot, tuple(t.vector(x) for x in cross_force(self.v[i], F)))
+        K = _sum(t, tuple(t.vector(x) for x in cross_force(s, self.hc[i])), self.Ic[i].times(t, self.sdot[i]))
+        return F, Fdot, _sum(t, D, K, -1), _sum(t, D, K)
 
     def gravity_and_potential(self) -> tuple[list, sp.Expr]:
         """``g`` per joint from the composite first moments (in the frame before the motion), and U."""
@@ -210,10 +216,15 @@ class _Tree:
         a = accelerations(t, self.joints, self.down, self, self.xd, self.xdd if with_qdd else None,
                           self.gravity if with_gravity else None)
         # both forms of the body moments (Inertia.wrench), the one with fewer operations kept
-        return cheaper(t, [self._forces_up(f) for f in body_forces(t, self, a)], list, self.values is None)
+        tau, forces = cheaper(t, [self._forces_up(f) for f in body_forces(t, self, a)], lambda c: c[0],
+                              self.values is None)
+        if with_qdd and with_gravity:  # what the derivatives of inverse dynamics read
+            self.inverse_dynamics = a, forces
+        return tau
 
-    def _forces_up(self, f: list) -> list:
-        """The generalized forces of the body forces ``f`` and those carried from their subtrees."""
+    def _forces_up(self, f: list) -> tuple[list, list]:
+        """The generalized forces of the body forces ``f`` and those carried from their
+        subtrees, and those forces (each joint's subtree's, in its frame)."""
         t, f = self.t, list(f)
         tau: list = [sp.S.Zero] * len(f)
         for i in self.up:
@@ -221,7 +232,7 @@ class _Tree:
             p = self.joints[i].parent
             if p >= 0:
                 f[p] = _sum(t, f[p], self.maps[i].force_up(f[i]))
-        return tau
+        return tau, f
 
     def poses(self) -> None:
         """The pose of every joint frame in the base frame: rotation ``R`` (its columns the joint
@@ -404,6 +415,14 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
             vecs["p"][c] += rotor * qd[c]
         return {k: v.applyfunc(t) for k, v in vecs.items()}
 
+    def tau_q() -> dict[str, sp.Matrix]:
+        """``d tau / d q`` of the Newton-Euler vector by the analytical recursion
+        (:mod:`fmugen.derive.rnea_derivatives`): recorded when first read (by the first derivatives)."""
+        D = sp.zeros(n, n)
+        for (j, k), val in position_derivatives(tree).pairs.items():
+            D[joints[j].coordinate, joints[k].coordinate] += mult[j] * mult[k] * val
+        return {"tau_q": D.applyfunc(t)}
+
     outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler,
-                              later=((("T_q", "p"), kinetic_gradients),))
+                              later=((("tau_q",), tau_q), (("T_q", "p"), kinetic_gradients)))
     return Program(t, outputs, qdd, tuple(force_symbols), kinematic_frames(tree, n), tree.frame_velocity)

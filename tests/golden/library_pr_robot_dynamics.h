@@ -91,10 +91,10 @@ int pr_robot_forward_dynamics_prepared(const pr_robot_prepared *w, const pr_robo
 /* kinetic energy T (links and rotors) and potential energy U (3 adds, 11 muls, 1 function calls, the parameter-only terms read from w) */
 int pr_robot_energy_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *T, pr_robot_real *U);
 
-/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (1 adds, 10 muls, 2 function calls, the parameter-only terms read from w) */
+/* d tau / d q and d tau / d qd of the inverse dynamics at fixed qdd (friction included), n x n row-major: row k, column i is d tau_k / d x_i (3 adds, 13 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_inverse_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *qdd, pr_robot_real *dtau_dq, pr_robot_real *dtau_dqd);
 
-/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (9 adds, 44 muls, 4 function calls, the parameter-only terms read from w) */
+/* d qdd / d q, d qdd / d qd (n x n) and d qdd / d u (n x 2) of the forward dynamics, row-major; d qdd / d x = -M^-1 d tau / d x at qdd = forward dynamics, d qdd / d u = M^-1 (the op count includes the unrolled Cholesky solves) (11 adds, 47 muls, 4 function calls, the parameter-only terms read from w) */
 int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, const pr_robot_real *u, pr_robot_real *dqdd_dq, pr_robot_real *dqdd_dqd, pr_robot_real *dqdd_du);
 
 /* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (2 adds, 8 muls, 2 function calls, the parameter-only terms read from w) */

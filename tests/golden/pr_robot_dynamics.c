@@ -138,11 +138,14 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     }
     (void)qdd; /* not every model's tangents depend on the accelerations */
     /* the tangents of inverse dynamics at these accelerations */
+    const double x28 = -qd[0]*x1;
+    const double x70 = -qdd[0]*x0;
+    const double x81 = -qd[1]*x28 + x70;
+    const double x84 = -w->x5*x81;
     const double x22 = -qd[1]*w->x5;
+    const double x85 = x22*x28 + x84;
     const double x65 = 2*x22;
     const double x67 = x0*x65;
-    const double x70 = -qdd[0]*x0;
-    const double x81 = -w->x5*x70;
     const double x73 = -qdd[1]*w->x5;
     const double x75 = x0*x73 - x1*x43;
     {
@@ -151,7 +154,7 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
     }
     {
         const double z0 = ((x75))*r0;
-        const double z1 = ((-x81) - L1_0*z0)*r1;
+        const double z1 = ((-x85) - L1_0*z0)*r1;
         const double w1 = (z1)*r1;
         dqdd_dq[3] = w1;
         const double w0 = (z0 - L1_0*w1)*r0;
@@ -197,14 +200,14 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
     const double x29 = -qd[0]*x0;
     const double x1 = fmugen_sin(q[1]);
     const double x22 = -qd[1]*w->x5;
-    const double x84 = x22*x29;
+    const double x89 = x22*x29;
     const double x25 = x1*x22;
     const double x28 = -qd[0]*x1;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
     const double x30 = qd[0]*w->x9;
     const double x32 = -x25 + x30;
     dT_dq[0] = 0;
-    dT_dq[1] = x84;
+    dT_dq[1] = x89;
     dT_dqd[0] = x32;
     dT_dqd[1] = x31;
     dU_dq[0] = 0;
@@ -222,17 +225,17 @@ int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const p
     const double x1 = fmugen_sin(q[1]);
     const double x28 = -qd[0]*x1;
     const double x22 = -qd[1]*w->x5;
-    const double x85 = -x22*x28;
+    const double x90 = -x22*x28;
     const double x29 = -qd[0]*x0;
     const double x24 = x0*x22;
-    const double x84 = x22*x29;
+    const double x89 = x22*x29;
     const double x63 = x29*w->x5;
     phi[0] = 0;
-    phi[1] = x84;
+    phi[1] = x89;
     dphi_dq[0] = 0;
     dphi_dq[1] = 0;
     dphi_dq[2] = 0;
-    dphi_dq[3] = x85;
+    dphi_dq[3] = x90;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
     dphi_dqd[2] = -x24;
