@@ -294,9 +294,22 @@ def lagrangian_derivatives(dyn: Dynamics) -> LagrangianDerivatives:
             Qe = out["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
             T_q, mom, U_q = energy_gradients(dyn, J)
             mom = list(mom)
-            phi = [dyn.program.tape(T_q[k] - U_q[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
-            cols_q = [tangents.derivatives([*phi, *mom], x) for x in dyn.q]
-            cols_qd = [tangents.derivatives(phi, x) for x in dyn.qd]
+            t = dyn.program.tape
+            phi = [t(T_q[k] - U_q[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
+            if "Y" in out:
+                # a tree: Y = d(M qd)/dq and d^2 T/dq^2 from the Coriolis recursion's pairings, and
+                # the T part of d phi/d qd is Y's transpose (d^2 T / dq dqd); tangents only of the
+                # rest of phi (-U_q = -g, friction, J^T F) in q and of the friction in qd
+                Y, H = out["Y"], out["T_qq"]
+                rest = [t(-U_q[k] + friction_force(dyn)[k] + Qe[k]) for k in range(n)]
+                cols_q = [[t(H[k, i] + d) for k, d in enumerate(tangents.derivatives(rest, x))]
+                          + [Y[k, i] for k in range(n)] for i, x in enumerate(dyn.q)]
+                friction = list(friction_force(dyn))
+                cols_qd = [[t(Y[i, k] + d) for k, d in enumerate(tangents.derivatives(friction, x))]
+                           for i, x in enumerate(dyn.qd)]
+            else:
+                cols_q = [tangents.derivatives([*phi, *mom], x) for x in dyn.q]
+                cols_qd = [tangents.derivatives(phi, x) for x in dyn.qd]
             cache["lagrangian_derivatives"] = LagrangianDerivatives(
                 phi=sp.Matrix(phi),
                 dphi_dq=sp.Matrix(n, n, lambda k, i: cols_q[i][k]),

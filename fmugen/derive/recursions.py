@@ -179,7 +179,38 @@ class _Tree:
                     break
                 F, P, Q = (self.maps[k].force_up(x) for x in (F, P, Q))
                 k = parent
+        self.Sx = Sx
         return Sx
+
+    def kinetic_second_derivatives(self) -> tuple[dict, dict]:
+        """``Y = d(M xd)/dx`` and the Hessian ``H = d^2 T / dx^2`` per joint pair along each path
+        to the root, from :meth:`coriolis_matrix`'s vectors (recorded first, carried up again here:
+        the same entries). For ``k`` = ``j`` or an ancestor of ``j``:
+
+        * ``Y_jk = F_j . Sdot_k`` and ``Y_kj = S_kj - S_jk + Y_jk`` (``2 S = Mdot + Y - Y^T``,
+          ``Mdot_jk = F_j . Sdot_k + s_k . D_j``);
+        * ``H_kj = H_jk = Sdot_k . K_j`` with ``K = (Q - P) / 2``: turning joint k changes the
+          velocity of every body of its subtree by the same ``Sdot_k`` (its parent's velocity does
+          not turn with it), so ``dT/dx_j = Sdot_j . hc_j`` (:func:`kinetic_gradient`) changes by
+          ``Sdot_k . (s_j x* hc_j + Ic_j Sdot_j)`` (for ``k = j``: the parent's velocity seen from
+          the turned frame, the same ``Sdot_j``).
+        """
+        t, Sx, Y, H = self.t, self.Sx, {}, {}
+        for i in self.down:
+            F, _, P, Q = self.coriolis_vectors(i)
+            k = i
+            while True:
+                sd = self.sdot[k]
+                Y[i, k] = t(sdot(sd, F))
+                H[i, k] = H[k, i] = t((sdot(sd, Q) - sdot(sd, P)) / 2)
+                if k != i:
+                    Y[k, i] = t(Sx[k, i] - Sx[i, k] + Y[i, k])
+                parent = self.joints[k].parent
+                if parent < 0:
+                    break
+                F, P, Q = (self.maps[k].force_up(x) for x in (F, P, Q))
+                k = parent
+        return Y, H
 
     def coriolis_vectors(self, i: int) -> tuple[Spatial, Spatial, Spatial, Spatial]:
         """``(F, Fdot, P, Q)`` of joint ``i`` in its frame: ``F = Ic s``, its rate ``Fdot`` along
@@ -423,6 +454,16 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
             D[joints[j].coordinate, joints[k].coordinate] += mult[j] * mult[k] * val
         return {"tau_q": D.applyfunc(t)}
 
+    def kinetic_second_derivatives() -> dict[str, sp.Matrix]:
+        """``Y = d(M qd)/dq`` and ``T_qq = d^2 T / dq^2`` (the rotors' energy and momenta do not
+        depend on q), recorded when first read (the symplectic integrator's), after S."""
+        out = {"Y": sp.zeros(n, n), "T_qq": sp.zeros(n, n)}
+        for name, pairs in zip(out, tree.kinetic_second_derivatives()):
+            for (j, k), val in pairs.items():
+                out[name][joints[j].coordinate, joints[k].coordinate] += mult[j] * mult[k] * val
+        return {k: v.applyfunc(t) for k, v in out.items()}
+
     outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler,
-                              later=((("tau_q",), tau_q), (("T_q", "p"), kinetic_gradients)))
+                              later=((("tau_q",), tau_q), (("T_q", "p"), kinetic_gradients),
+                                     (("Y", "T_qq"), kinetic_second_derivatives)))
     return Program(t, outputs, qdd, tuple(force_symbols), kinematic_frames(tree, n), tree.frame_velocity)

@@ -225,9 +225,11 @@ int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const p
     const double x1 = fmugen_sin(q[1]);
     const double x28 = -qd[0]*x1;
     const double x22 = -qd[1]*w->x5;
-    const double x90 = -x22*x28;
+    const double x65 = 2*x22;
+    const double x90 = -1.0/2.0*x28*x65;
+    const double x67 = x0*x65;
     const double x29 = -qd[0]*x0;
-    const double x24 = x0*x22;
+    const double x68 = -1.0/2.0*x67;
     const double x89 = x22*x29;
     const double x63 = x29*w->x5;
     phi[0] = 0;
@@ -238,10 +240,10 @@ int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const p
     dphi_dq[3] = x90;
     dphi_dqd[0] = 0;
     dphi_dqd[1] = 0;
-    dphi_dqd[2] = -x24;
+    dphi_dqd[2] = x68;
     dphi_dqd[3] = -x63;
     dmom_dq[0] = 0;
-    dmom_dq[1] = -x24;
+    dmom_dq[1] = x68;
     dmom_dq[2] = 0;
     dmom_dq[3] = -x63;
     return FMUGEN_OK;

@@ -82,7 +82,7 @@ int pr_robot_forward_dynamics_derivatives_prepared(const pr_robot_prepared *w, c
 /* gradients of the kinetic energy in q and qd (dT/dqd = M qd) and of the potential energy in q (= g) (2 adds, 8 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *dT_dq, pr_robot_real *dT_dqd, pr_robot_real *dU_dq);
 
-/* phi = dL/dq + Q (friction; u excluded), its Jacobians in q and qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator (0 adds, 7 muls, 2 function calls, the parameter-only terms read from w) */
+/* phi = dL/dq + Q (friction; u excluded), its Jacobians in q and qd, and d (M qd) / d q, n x n row-major: the Newton step of a variational integrator (0 adds, 10 muls, 2 function calls, the parameter-only terms read from w) */
 int pr_robot_lagrangian_derivatives_prepared(const pr_robot_prepared *w, const pr_robot_real *q, const pr_robot_real *qd, pr_robot_real *phi, pr_robot_real *dphi_dq, pr_robot_real *dphi_dqd, pr_robot_real *dmom_dq);
 
 /* The same functions of the parameters p: each prepares them first (the work of pr_robot_prepare
