@@ -201,13 +201,19 @@ def _jacobians(dyn: Dynamics, configuration: bool) -> Jacobians:
         Qe = out["Q_ext"] if dyn.inputs else sp.zeros(n, 1)
         rest = [-(a + b) for a, b in zip(friction_force(dyn), Qe)]
         ne_q = out["tau_q_configuration" if configuration and dyn.floating_base else "tau_q"]
-        cols_q = [tangents.derivatives([*rest, T, U, *Qc], x) for x in directions]
-        cols_q = [[t(ne_q[k, i] + col[k]) for k in range(n)] + col[n:] for i, col in enumerate(cols_q)]
         if dyn.floating_base:
+            cols_q = [tangents.derivatives([*rest, T, U, *Qc], x) for x in directions]
             cols_qd = [tangents.derivatives([*rest, T, *Qc], x) for x in dyn.qd]
             cols_qd = [[t(out["tau_v"][k, i] + col[k]) for k in range(n)] + col[n:] for i, col in enumerate(cols_qd)]
         else:
-            cols_qd = _velocity_columns(dyn, tangents, T, Qc)
+            # T's gradients from the velocity recursion, and U's = g but for the contacts' elastic energy
+            T_q, g = out["T_q"], out["g"]
+            cols_q = []
+            for i, x in enumerate(directions):
+                d = tangents.derivatives([*rest, *([U] if Qc else []), *Qc], x)
+                cols_q.append([*d[:n], T_q[i], d[n] if Qc else g[i], *d[n + 1:]])
+            cols_qd = _velocity_columns(dyn, tangents, Qc)
+        cols_q = [[t(ne_q[k, i] + col[k]) for k in range(n)] + col[n:] for i, col in enumerate(cols_q)]
     else:
         tau = list(inverse_dynamics_vector(dyn))
         cols_q = [tangents.derivatives([*tau, T, U, *Qc], x) for x in directions]
@@ -227,7 +233,7 @@ def _jacobians(dyn: Dynamics, configuration: bool) -> Jacobians:
     )
 
 
-def _velocity_columns(dyn: Dynamics, tangents: _Tangents, T: sp.Expr, Qc: list) -> list[list]:
+def _velocity_columns(dyn: Dynamics, tangents: _Tangents, Qc: list) -> list[list]:
     """A fixed tree's ``d tau / d qd`` columns (then ``dT/dqd`` and the contact forces').
 
     ``tau = M qdd + S qd + g + f - J^T F`` with the Christoffel S, so ``d(S qd)/dqd = 2 S`` (the
@@ -236,12 +242,12 @@ def _velocity_columns(dyn: Dynamics, tangents: _Tangents, T: sp.Expr, Qc: list) 
     Christoffel's: :func:`fmugen.derive.free_flyer._tau_derivatives` corrects its base columns.)
     """
     n, t = dyn.nv, dyn.program.tape
-    S = dyn.program.outputs["S"]
+    S, p = dyn.program.outputs["S"], dyn.program.outputs["p"]  # (dT/dqd = M qd)
     friction = [-e for e in dyn.Q]
     cols_qd = []
     for i, x in enumerate(dyn.qd):
-        d = tangents.derivatives([*friction, T, *Qc], x)
-        cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + d[n:])
+        d = tangents.derivatives([*friction, *Qc], x)
+        cols_qd.append([t(_twice(t, S[k, i]) + d[k]) for k in range(n)] + [p[i]] + d[n:])
     return cols_qd
 
 

@@ -307,14 +307,14 @@ int pr_robot_energy_derivatives_prepared(const pr_robot_prepared *w, const pr_ro
     const double x29 = -qd[0]*x0;
     const double x1 = fmugen_sin(q[1]);
     const double x22 = -qd[1]*w->x5;
-    const double x89 = x22*x29;
+    const double x86 = x22*x29;
     const double x25 = x1*x22;
     const double x28 = -qd[0]*x1;
     const double x31 = qd[1]*w->x8 - x28*w->x5;
     const double x30 = qd[0]*w->x9;
     const double x32 = -x25 + x30;
     dT_dq[0] = 0;
-    dT_dq[1] = x89;
+    dT_dq[1] = x86;
     dT_dqd[0] = x32;
     dT_dqd[1] = x31;
     dU_dq[0] = 0;
