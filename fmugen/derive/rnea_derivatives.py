@@ -6,22 +6,24 @@ given qdd, with gravity). Output: ``d tau_j / d x_k`` per pair of joints on one 
 and, for a floating base, each joint's vectors carried into the base's frame.
 
 This is the derivative of Carpentier and Mansard (RSS 2018), taken in the joints' own frames
-instead of the world's. Turning joint ``k`` by ``e`` moves its subtree rigidly along the
-axis ``s_k``; if everything moved with it (velocities, accelerations, inertias and the axes of
-the joints below), every pairing ``s_j . f_j`` would keep its value. What does not move with it
-is the motion of ``k``'s parent: seen from the subtree, every body's velocity changes by the
-same ``dV_k = v_p x s_k = Sdot_k`` and its acceleration by ``dA_k = a_p x s_k + v_p x Sdot_k =
-a_k x s_k + v_k x Sdot_k`` (spatial accelerations ``a``, gravity as the base's, in frame k), and
-each body's velocity by ``-v_b x dV``, which the rate of its inertia takes up. With a subtree's
-composite inertia ``Ic_j``, its rate along the motion ``Ic_rate_j`` and momentum ``hc_j``, its
-force ``f_j`` (Newton-Euler's) and the vectors of the Coriolis matrix (``F_j = Ic_j s_j``,
-``P_j = D_j - K_j``, :meth:`~fmugen.derive.recursions._Tree.coriolis_vectors`):
+instead of the world's. Turning joint ``k`` moves its subtree rigidly about the axis ``s_k``; if
+everything moved with it (velocities, accelerations, inertias and the axes of the joints below),
+every pairing ``s_j . f_j`` would keep its value. What does not move with it is the motion of
+``k``'s parent: seen from the subtree, every body's velocity changes by the same ``dV_k = v_p x
+s_k = Sdot_k`` and its acceleration by ``dA_k - v_b x dV_k`` with ``dA_k = a_p x s_k + v_p x
+Sdot_k = a_k x s_k + v_k x Sdot_k`` (spatial accelerations ``a``, gravity as the base's, in frame
+k). A body's force ``I a + v x* I v`` then changes by ``I dA + (v x* I - I v x) dV + dV x* I v``,
+summed over a subtree: ``Ic dA + Ic_dot dV + dV x* hc`` with the composite inertia ``Ic``, its rate
+``Ic_dot`` seen from the ground and the composite momentum ``hc``. With the subtree's force ``f_j``
+(Newton-Euler's) and the vectors of the Coriolis matrix (``F_j = Ic_j s_j``, ``P_j = D_j - K_j =
+Ic_dot_j s_j - s_j x* hc_j``, :meth:`~fmugen.derive.recursions._Tree.coriolis_vectors`):
 
 * for ``k`` a proper ancestor of ``j``: ``d tau_j / d x_k = F_j . dA_k + P_j . Sdot_k`` (the
   pairings in the frame of k, where the S recursion has carried F and P already);
-* for ``k`` = ``j`` or a descendant: ``d tau_j / d x_k = s_j . G_k`` with
-  ``G_k = s_k x* f_k + Ic_k (a_k x s_k) + Ic_rate_k Sdot_k + v_k x* (Ic_k Sdot_k) + Sdot_k x* hc_k``,
-  the rate of the subtree's force, carried up.
+* for ``k`` = ``j`` or a descendant: ``d tau_j / d x_k = s_j . G_k`` with the rate of the
+  subtree's force ``G_k = s_k x* f_k + Ic_k dA_k + Ic_dot_k Sdot_k + Sdot_k x* hc_k``, carried up
+  (``Ic_dot m = Ic_rate m + v x* (Ic m) - Ic (v x m)``, ``Ic_rate`` the rate of ``Ic`` in frame k:
+  ``G_k = s_k x* f_k + Ic_k (a_k x s_k) + Ic_rate_k Sdot_k + v_k x* (Ic_k Sdot_k) + Sdot_k x* hc_k``).
 
 That is a few dozen operations per pair (a force vector carried up one joint and three pairings)
 where forward-mode tangents of the recursion take hundreds (bench/RESULTS.md, "Derivatives at
