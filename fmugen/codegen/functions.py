@@ -199,7 +199,7 @@ def functions(dyn: Dynamics, config: CConfig = CConfig(), prepared: Prepared | N
         outputs += [("forward_dynamics", None, rhs[k]) for k in range(n)]
     outputs += [("energy", "*T", out["T"][0]), ("energy", "*U", out["U"][0])]
     if dyn.floating_base:  # the FMU's der(q): a function of the arguments alone, no tape entry
-        from ..derive.free_flyer import configuration_rate
+        from ..derive.free_flyer_coordinates import configuration_rate
 
         rate = configuration_rate(dyn.q, dyn.qd)
         outputs += [("configuration_rate", f"qdot[{k}]", rate[k]) for k in range(dyn.nq)]

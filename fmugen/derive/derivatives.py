@@ -163,7 +163,7 @@ def q_directions(dyn: Dynamics, configuration: bool = False) -> list[sp.Symbol |
     quat (x) (e_k, 0)`` on the quaternion), then each joint's coordinate."""
     if not dyn.floating_base or configuration:
         return list(dyn.q)
-    from .free_flyer import NQ_BASE, NV_BASE, configuration_rate
+    from .free_flyer_coordinates import NQ_BASE, NV_BASE, configuration_rate
 
     t = dyn.program.tape
     seeds = []

@@ -58,47 +58,14 @@ from __future__ import annotations
 
 import sympy as sp
 
-from ..model import Body, Frame, Model, acceleration_symbols
+from ..model import Body, Model, acceleration_symbols
 from .articulated import FloatingRoot, articulated_body, force_input_symbols, representable
+from .free_flyer_coordinates import NQ_BASE, NV_BASE, base_axes, quaternion_rotation
+from .free_flyer_results import centroidal, external_forces, kinematic_frames, tau_derivatives
 from .newton_euler import accelerations, body_forces, cheaper
-from .recursions import _Tree, force_inputs
-from .rnea_derivatives import position_derivatives
+from .recursions import _Tree
 from .spatial import Inertia, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot, spin
-from .tape import DeferredOutputs, KinematicFrame, Program, Tape
-
-#: Entries of the configuration and of the velocity that the free-flyer joint takes.
-NQ_BASE, NV_BASE = 7, 6
-
-
-def quaternion_rotation(x, y, z, w) -> sp.Matrix:
-    """The rotation of the unit quaternion ``w + x i + y j + z k`` (``x, y, z, w`` as stored)."""
-    return sp.Matrix([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
-    ])
-
-
-def configuration_rate(q, v) -> sp.Matrix:
-    """The derivative of the configuration ``q`` (NQ) along the velocity ``v`` (NV): the base's
-    position moves by ``R v_b`` (``v_b`` is in the base frame), its quaternion by
-    ``1/2 quat (x) (omega_b, 0)`` (the product with the pure quaternion of the base-frame
-    angular velocity, in the stored order x y z w) and each joint by its velocity."""
-    x, y, z, w = q[3:7]
-    vb, om = v[0:3], v[3:6]
-    R = quaternion_rotation(x, y, z, w)
-    position = [sum((R[a, b] * vb[b] for b in range(3)), sp.S.Zero) for a in range(3)]
-    axis = (x, y, z)
-    turn = cross(axis, om)
-    quaternion = [(w * om[a] + turn[a]) / 2 for a in range(3)] + [-dot(axis, om) / 2]
-    return sp.Matrix([*position, *quaternion, *v[NV_BASE:]])
-
-
-def _base_axes() -> list:
-    """The free-flyer's six motion axes in the base frame, in the order of ``v`` (linear x y z,
-    then angular x y z), as spatial motion vectors ``(angular, linear)``."""
-    unit = [[sp.S.One if r == k else sp.S.Zero for r in range(3)] for k in range(3)]
-    return [(list(ZERO3), e) for e in unit] + [(e, list(ZERO3)) for e in unit]
+from .tape import DeferredOutputs, Program, Tape
 
 
 def _skew_rows(h) -> list:
@@ -197,7 +164,7 @@ class _FreeFlyer:
         at_base: list = []
         Sx = tree.coriolis_matrix(at_base)
         V = tree.base_velocity
-        axes = _base_axes()
+        axes = base_axes()
         rates = [tuple(t.vector(x) for x in cross_motion(V, e)) for e in axes]  # Sdot of the base's axes
         rows, columns = {}, {}
         for i, F, P, Q in at_base:
@@ -307,7 +274,7 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
     T = t(T) / 2 + sum((rotor * qd[NV_BASE + c] ** 2 / 2 for c, rotor in enumerate(rotors)), sp.S.Zero)
 
     frames = ff.world_frames()
-    Q_ext = _external(ff, frames, force_symbols, nv)
+    Q_ext = external_forces(ff, frames, force_symbols, nv)
     outputs = {"M": M.applyfunc(t), "T": sp.Matrix([t(T)]), "U": sp.Matrix([U]), "g": g.applyfunc(t),
                "Q_ext": Q_ext.applyfunc(t)}
     Q = outputs["Q"] = friction if friction is not None else sp.zeros(nv, 1)
@@ -349,83 +316,21 @@ def free_flyer_program(model: Model, q, qd, values: dict | None = None, friction
             S[NV_BASE + joints[i].coordinate, NV_BASE + joints[k].coordinate] += mult[i] * mult[k] * val
         return S.applyfunc(t)
 
-    def tau_derivatives() -> dict[str, sp.Matrix]:
+    def inverse_dynamics_derivatives() -> dict[str, sp.Matrix]:
         """``d tau / d q`` (tangent space, ``tau_q``; in the NQ entries of q, ``tau_q_configuration``)
         and ``d tau / d v`` (``tau_v``) of the Newton-Euler vector, recorded when first read (by the
-        first derivatives), after S. See :func:`_tau_derivatives`."""
-        return _tau_derivatives(ff, outputs["M"], outputs["S"], mult)
+        first derivatives), after S. See :func:`~fmugen.derive.free_flyer_results.tau_derivatives`."""
+        return tau_derivatives(ff, outputs["M"], outputs["S"], mult)
 
-    outputs.update(_centroidal(ff, total, outputs["M"], qd))
+    outputs.update(centroidal(ff, total, outputs["M"], qd))
     outputs = DeferredOutputs(outputs, ("tau", "cg", "c", "S"), newton_euler,
-                              later=((("tau_q", "tau_q_configuration", "tau_v"), tau_derivatives),))
+                              later=((("tau_q", "tau_q_configuration", "tau_v"), inverse_dynamics_derivatives),))
 
     def velocity(name: str) -> list:
         """A frame's origin's velocity in the world: the base frame's of the recursions, turned by R."""
         return t.vector(matvec(ff.R, tree.frame_velocity(name)))
 
-    return Program(t, outputs, qdd, tuple(force_symbols), _kinematic_frames(ff, frames, nv), velocity)
-
-
-def _tau_derivatives(ff: _FreeFlyer, M: sp.Matrix, S: sp.Matrix, mult: list) -> dict[str, sp.Matrix]:
-    """The derivatives of the inverse dynamics of a floating base, from the joints' analytical
-    recursion (:mod:`fmugen.derive.rnea_derivatives`) with the base as their root.
-
-    * In q: the joints' pairs as on a fixed base, and the base's rows ``e . G_i`` (the rate of
-      joint i's subtree force in the base frame). Moving the base moves nothing in its own frame
-      but the gravity ``g_b = R^T g``: as the root's acceleration is ``v' - g_b``,
-      ``d tau = -M[:, linear] d g_b``: in the tangent space, turning about ``e_k`` gives
-      ``d g_b = -e_k x g_b``; in the entries of q, ``d g_b / d quat`` of the quaternion's rotation
-      (and a shift of the position, nothing).
-    * In v: ``2 S`` but in the base's columns. The recursion's S takes the base's axes as moving
-      with the base (their rates ``V x e``), while a change of the base's velocity leaves its
-      parent, the world, at rest: ``d tau / d v = 2 S - M[:, base] [V x e]`` (the rates as
-      columns, in the order of v).
-    """
-    tree, t = ff.tree, ff.t
-    joints, nv = tree.joints, len(ff.qd)
-    d = position_derivatives(tree, at_root=True)
-    Dq = sp.zeros(nv, nv)
-    for (j, k), val in d.pairs.items():
-        Dq[NV_BASE + joints[j].coordinate, NV_BASE + joints[k].coordinate] += mult[j] * mult[k] * val
-    for i, _, _, G in d.at_root:
-        for r, x in enumerate([*G[1], *G[0]]):
-            Dq[r, NV_BASE + joints[i].coordinate] += mult[i] * x
-    Dc = sp.zeros(nv, nv + 1)  # in the entries of q: position, quaternion, joints
-    Dc[:, NQ_BASE:] = Dq[:, NV_BASE:]
-
-    def gravity_change(dg) -> list:
-        return [t(-sum((M[r, c] * dg[c] for c in range(3)), sp.S.Zero)) for r in range(nv)]
-
-    gb = tree.gravity
-    for k in range(3):
-        column = gravity_change([-x for x in cross([1 if r == k else 0 for r in range(3)], gb)])
-        for r in range(nv):
-            Dq[r, 3 + k] = column[r]
-    x, y, z, w = ff.q[3:7]
-    g_b = matvec(quaternion_rotation(x, y, z, w), ff.gravity_world, transpose=True)
-    for m, e in enumerate((x, y, z, w)):
-        column = gravity_change([sp.diff(c, e) for c in g_b])
-        for r in range(nv):
-            Dc[r, 3 + m] = column[r]
-    V = tree.base_velocity
-    rates = [cross_motion(V, e) for e in _base_axes()]
-    rates = sp.Matrix([[*r[1], *r[0]] for r in rates]).T.applyfunc(t)  # column c: V x e_c, in v's order
-    Dv = 2 * S
-    Dv[:, :NV_BASE] -= M[:, :NV_BASE] * rates
-    return {"tau_q": Dq.applyfunc(t), "tau_q_configuration": Dc.applyfunc(t), "tau_v": Dv.applyfunc(t)}
-
-
-def _centroidal(ff: _FreeFlyer, total: Inertia, M: sp.Matrix, qd) -> dict[str, sp.Matrix]:
-    """The centre of mass in the world (``com``, 3) and the centroidal momentum (``momentum``, 6:
-    linear, then angular about the centre of mass, world axes); see the module docstring."""
-    t, R = ff.t, ff.R
-    c = t.vector([h / total.m for h in total.h])  # in the base frame, from its origin
-    com = [t(p + x) for p, x in zip(ff.p, matvec(R, c))]
-    rows = [t(sum((M[r, k] * qd[k] for k in range(len(qd))), sp.S.Zero)) for r in range(NV_BASE)]
-    linear, angular = rows[0:3], rows[3:6]
-    about_com = t.vector([a - b for a, b in zip(angular, cross(c, linear))])
-    momentum = [*t.vector(matvec(R, linear)), *t.vector(matvec(R, about_com))]
-    return {"com": sp.Matrix(com), "momentum": sp.Matrix(momentum)}
+    return Program(t, outputs, qdd, tuple(force_symbols), kinematic_frames(ff, frames, nv), velocity)
 
 
 def regressor_forces(model: Model, q, qd, qdd, values: dict | None, tape: Tape, base: Inertia,
@@ -440,35 +345,6 @@ def regressor_forces(model: Model, q, qd, qdd, values: dict | None, tape: Tape, 
     for i, j in enumerate(ff.tree.joints):
         tau[NV_BASE + j.coordinate] += j.multiplier * per[NV_BASE + i]
     return [tape(e) for e in tau]
-
-
-def _external(ff: _FreeFlyer, frames: list, symbols: list, nv: int) -> sp.Matrix:
-    """``J^T F + J_w^T M`` of the external forces (world-frame inputs), with the frames' Jacobians."""
-    by_name = {name: (cols, joints) for name, _, _, cols, joints in frames}
-    tau = sp.zeros(nv, 1)
-    for force, F, Mo in force_inputs(ff.model.forces, symbols):
-        cols, joints = by_name[force.name]
-        columns = list(enumerate(cols)) + [(NV_BASE + ff.tree.joints[i].coordinate, c) for i, c in joints.items()]
-        mults = [1] * NV_BASE + [ff.tree.joints[i].multiplier for i in joints]
-        for (r, (w, v)), m in zip(columns, mults):
-            tau[r] = ff.t(tau[r] + m * (dot(v, F) + (dot(w, Mo) if Mo is not None else 0)))
-    return tau
-
-
-def _kinematic_frames(ff: _FreeFlyer, frames: list, nv: int) -> tuple[KinematicFrame, ...]:
-    """The frames' world poses and their Jacobians in the velocity (6 x NV)."""
-    out = []
-    for name, R, x, cols, joints in frames:
-        J = sp.zeros(6, nv)
-        for c, (w, v) in enumerate(cols):
-            for r, value in enumerate([*w, *v]):
-                J[r, c] = value
-        for i, (w, v) in joints.items():
-            joint = ff.tree.joints[i]
-            for r, value in enumerate([*w, *v]):
-                J[r, NV_BASE + joint.coordinate] += joint.multiplier * value
-        out.append(KinematicFrame(name, R, x, J.applyfunc(ff.t)))
-    return tuple(out)
 
 
 __all__ = ["NQ_BASE", "NV_BASE", "free_flyer_program", "quaternion_rotation", "regressor_forces"]

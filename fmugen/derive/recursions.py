@@ -52,7 +52,7 @@ from .regroup import regroup
 from .rnea_derivatives import position_derivatives
 from .spatial import Inertia, JointMap, Spatial, ZERO3, add, cross, cross_force, cross_motion, dot, matvec, record_body, sdot
 from .tape import DeferredOutputs, Program, Tape
-from .tree_results import kinematic_frames, kinetic_gradient
+from .tree_results import external_forces, kinematic_frames, kinetic_gradient, kinetic_second_derivatives
 
 
 def _sum(t: Tape, a: Spatial, b: Spatial, sign: int = 1) -> Spatial:
@@ -182,36 +182,6 @@ class _Tree:
         self.Sx = Sx
         return Sx
 
-    def kinetic_second_derivatives(self) -> tuple[dict, dict]:
-        """``Y = d(M xd)/dx`` and the Hessian ``H = d^2 T / dx^2`` per joint pair along each path
-        to the root, from :meth:`coriolis_matrix`'s vectors (recorded first, carried up again here:
-        the same entries). For ``k`` = ``j`` or an ancestor of ``j``:
-
-        * ``Y_jk = F_j . Sdot_k`` and ``Y_kj = S_kj - S_jk + Y_jk`` (``2 S = Mdot + Y - Y^T``,
-          ``Mdot_jk = F_j . Sdot_k + s_k . D_j``);
-        * ``H_kj = H_jk = Sdot_k . K_j`` with ``K = (Q - P) / 2``: turning joint k changes the
-          velocity of every body of its subtree by the same ``Sdot_k`` (its parent's velocity does
-          not turn with it), so ``dT/dx_j = Sdot_j . hc_j`` (:func:`kinetic_gradient`) changes by
-          ``Sdot_k . (s_j x* hc_j + Ic_j Sdot_j)`` (for ``k = j``: the parent's velocity seen from
-          the turned frame, the same ``Sdot_j``).
-        """
-        t, Sx, Y, H = self.t, self.Sx, {}, {}
-        for i in self.down:
-            F, _, P, Q = self.coriolis_vectors(i)
-            k = i
-            while True:
-                sd = self.sdot[k]
-                Y[i, k] = t(sdot(sd, F))
-                H[i, k] = H[k, i] = t((sdot(sd, Q) - sdot(sd, P)) / 2)
-                if k != i:
-                    Y[k, i] = t(Sx[k, i] - Sx[i, k] + Y[i, k])
-                parent = self.joints[k].parent
-                if parent < 0:
-                    break
-                F, P, Q = (self.maps[k].force_up(x) for x in (F, P, Q))
-                k = parent
-        return Y, H
-
     def coriolis_vectors(self, i: int) -> tuple[Spatial, Spatial, Spatial, Spatial]:
         """``(F, Fdot, P, Q)`` of joint ``i`` in its frame: ``F = Ic s``, its rate ``Fdot`` along
         the motion, ``P = D - K`` and ``Q = D + K`` (see the module docstring)."""
@@ -329,16 +299,6 @@ class _Tree:
             i = self.joints[i].parent
         return columns
 
-    def external(self, symbols: list) -> list:
-        """Per joint, ``J^T F + J_w^T M`` of the external forces (root-frame inputs), with the
-        columns of :meth:`jacobian` (the same entries as the kinematics functions)."""
-        tau: list = [sp.S.Zero] * len(self.joints)
-        for force, F, Mo in force_inputs(self.model.forces, symbols):
-            _, x = self.point(force.link, Frame(sp.eye(3), sp.Matrix(force.point)))
-            for i, (w, v) in self.jacobian(force.link, x).items():
-                tau[i] = self.t(tau[i] + dot(v, F) + (dot(w, Mo) if Mo is not None else 0))
-        return tau
-
     def frames(self) -> list[tuple[str, sp.Matrix, sp.Matrix, dict]]:
         """Every kinematic frame of the model: name, rotation, origin and Jacobian columns."""
         out = []
@@ -346,18 +306,6 @@ class _Tree:
             R, x = self.point(frame.link, frame.pose)
             out.append((frame.name, R, x, self.jacobian(frame.link, x) if frame.link >= 0 else {}))
         return out
-
-
-def force_inputs(forces, symbols: list):
-    """Each force point with its slice of the input symbols: ``(force, F, M)``, ``F`` three
-    symbols, ``M`` three more where the point also takes a moment, else ``None``."""
-    k = 0
-    for force in forces:
-        F, k = symbols[k:k + 3], k + 3
-        moment = None
-        if force.moment:
-            moment, k = symbols[k:k + 3], k + 3
-        yield force, F, moment
 
 
 def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.Matrix | None = None) -> Program:
@@ -391,7 +339,7 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
     Mx = tree.mass_matrix()
     g_x, U = tree.gravity_and_potential()
     tree.poses()  # recorded after the dynamics, whose entries keep their numbers
-    per_joint = {"g": g_x, "Q_ext": tree.external(force_symbols)}
+    per_joint = {"g": g_x, "Q_ext": external_forces(tree, force_symbols)}
     T = t(sum((sdot(tree.v[i], tree.h[i]) for i in tree.down), sp.S.Zero) / 2)
 
     # joints -> coordinates (M_q = N^T M_x N with the multipliers N), then the rotors
@@ -424,17 +372,22 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
         outputs["qdd"] = aba.qdd
         outputs["pivots"] = sp.Matrix(aba.pivots)
 
+    def per_coordinate(pairs: dict) -> sp.Matrix:
+        """Joint pairs -> coordinates (``N^T X N``), recorded."""
+        X = sp.zeros(n, n)
+        for (i, k), val in pairs.items():
+            X[joints[i].coordinate, joints[k].coordinate] += mult[i] * mult[k] * val
+        return X.applyfunc(t)
+
     def coriolis_and_newton_euler() -> dict[str, sp.Matrix]:
         """S and the Newton-Euler vectors: recorded when first read (an FMU without exact
         derivatives reads neither; they are most of a long chain's derivation)."""
-        S = sp.zeros(n, n)
-        for (i, k), val in tree.coriolis_matrix().items():
-            S[joints[i].coordinate, joints[k].coordinate] += mult[i] * mult[k] * val
+        S = per_coordinate(tree.coriolis_matrix())
         vecs = coordinates({"tau": tree.newton_euler(True, True), "cg": tree.newton_euler(False, True),
                             "c": tree.newton_euler(False, False)})
         for c, rotor in enumerate(rotors):
             vecs["tau"][c] += rotor * qdd[c]
-        return {"S": S.applyfunc(t), **{k: v.applyfunc(t) for k, v in vecs.items()}}
+        return {"S": S, **{k: v.applyfunc(t) for k, v in vecs.items()}}
 
     def kinetic_gradients() -> dict[str, sp.Matrix]:
         """``dT/dq`` and the momentum ``M qd = dT/dqd`` by the velocity recursion (see
@@ -446,24 +399,12 @@ def tree_program(model: Model, q, qd, values: dict | None = None, friction: sp.M
             vecs["p"][c] += rotor * qd[c]
         return {k: v.applyfunc(t) for k, v in vecs.items()}
 
-    def tau_q() -> dict[str, sp.Matrix]:
-        """``d tau / d q`` of the Newton-Euler vector by the analytical recursion
-        (:mod:`fmugen.derive.rnea_derivatives`): recorded when first read (by the first derivatives)."""
-        D = sp.zeros(n, n)
-        for (j, k), val in position_derivatives(tree).pairs.items():
-            D[joints[j].coordinate, joints[k].coordinate] += mult[j] * mult[k] * val
-        return {"tau_q": D.applyfunc(t)}
-
-    def kinetic_second_derivatives() -> dict[str, sp.Matrix]:
-        """``Y = d(M qd)/dq`` and ``T_qq = d^2 T / dq^2`` (the rotors' energy and momenta do not
-        depend on q), recorded when first read (the symplectic integrator's), after S."""
-        out = {"Y": sp.zeros(n, n), "T_qq": sp.zeros(n, n)}
-        for name, pairs in zip(out, tree.kinetic_second_derivatives()):
-            for (j, k), val in pairs.items():
-                out[name][joints[j].coordinate, joints[k].coordinate] += mult[j] * mult[k] * val
-        return {k: v.applyfunc(t) for k, v in out.items()}
-
+    # recorded when first read: d tau / d q of the Newton-Euler vector by the analytical recursion
+    # (fmugen/derive/rnea_derivatives.py; the first derivatives'), and Y = d(M qd)/dq with
+    # d^2 T/dq^2 (the symplectic integrator's; the rotors' terms do not depend on q), after S
     outputs = DeferredOutputs(outputs, ("S", "tau", "cg", "c"), coriolis_and_newton_euler,
-                              later=((("tau_q",), tau_q), (("T_q", "p"), kinetic_gradients),
-                                     (("Y", "T_qq"), kinetic_second_derivatives)))
+                              later=((("tau_q",), lambda: {"tau_q": per_coordinate(position_derivatives(tree).pairs)}),
+                                     (("T_q", "p"), kinetic_gradients),
+                                     (("Y", "T_qq"), lambda: dict(zip(("Y", "T_qq"), map(
+                                         per_coordinate, kinetic_second_derivatives(tree)))))))
     return Program(t, outputs, qdd, tuple(force_symbols), kinematic_frames(tree, n), tree.frame_velocity)
