@@ -4,9 +4,12 @@ The legged robots, humanoids and aerial robots of the example-robot-data package
 the files whose root link moves freely; the arms, hands and wheeled bases are in bench/corpus.py
 only) are loaded with ``floating_base=True``, derived, compiled into the C library and compared
 at random states with ``pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())``: M (crba), g,
-nle (c + g), rnea, aba, the frames' world placements and LOCAL_WORLD_ALIGNED Jacobians, and
-integrate and difference (fmugen's :mod:`fmugen.derive.lie_group`). The error of a quantity is
-``max|a - b| / max(1, max|b|)``; the table gives the worst over states.
+nle (c + g), rnea, aba, the frames' world placements and LOCAL_WORLD_ALIGNED Jacobians, the centre
+of mass (``centerOfMass``), the centroidal momentum (``computeCentroidalMomentum``: linear, then
+angular about the centre of mass, world axes, as ``Library.centroidal_momentum`` documents), the
+forward-dynamics derivatives in the tangent space (``computeABADerivatives``: d qdd / dq, d qdd / dv,
+d qdd / du), and integrate and difference (fmugen's :mod:`fmugen.derive.lie_group`). The error of a
+quantity is ``max|a - b| / max(1, max|b|)``; the table gives the worst over states.
 
 The states: the base anywhere in [-1, 1]^3 with a uniformly random unit quaternion, the joints
 within their URDF limits ([-pi, pi] where there are none), v in [-2, 2] (the base's six entries
@@ -17,18 +20,28 @@ As in bench/corpus.py: mimic joints are compared through the constant Jacobian G
 everywhere is rebuilt with the joints the error names locked, on both sides; and each robot is
 compared twice, with Pinocchio's model of the file as written and of the file with the angles and
 axes made exact as fmugen's reader makes them ("same numbers"), which isolates the algorithms.
-aba's error is the forward error (it is the backward error, "FD", times up to cond M).
+aba's error is the forward error (it is the backward error, "FD", times up to cond M); so is that of
+the ABA derivatives ("dABA", the worst of the three matrices), whose backward error ("dFD") is that of
+M times each derivative against Pinocchio's RNEA derivatives at fmugen's qdd (``M dqdd/dq = -dtau/dq``,
+``M dqdd/dv = -dtau/dv``, ``M dqdd/du = I``). A robot with mimic joints has no ABA derivatives of its
+own in Pinocchio: its reference is ``-M^-1 G^T dtau G`` from ``computeRNEADerivatives`` (and ``M^-1``).
 
 Each robot runs in its own process (``--jobs`` at once); the table goes to stdout and to the
 ``corpus_floating`` section of bench/RESULTS.md.
 
     python bench/corpus_floating.py [--states 50] [--jobs 2] [--only NAME ...] [--json PATH]
+        [--timeout SECONDS] [--rows PATH] [--render]
+
+``--rows`` keeps the rows between runs (a run of some robots replaces theirs), so the block can be
+filled one robot at a time on a busy machine; a file with no row is listed as not reached.
 """
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import os
+import signal
 import subprocess
 import sys
 import tempfile
@@ -67,8 +80,14 @@ FLOATING = (
     "talos_data/robots/talos_full_v2_box.urdf", "talos_data/robots/talos_reduced.urdf",
     "talos_data/robots/talos_reduced_box.urdf", "talos_data/robots/talos_reduced_corrected.urdf",
 )
-#: What the worst error is taken over (aba: forward error; FD: backward error, |M qdd + nle - u|).
-QUANTITIES = ("M", "g", "nle", "rnea", "aba", "FD", "pose", "jacobian", "integrate", "difference")
+#: What the worst error is taken over (aba, dABA: forward errors; FD, dFD: backward errors, |M qdd + nle - u|
+#: and |M dqdd + dtau|).
+QUANTITIES = ("M", "g", "nle", "rnea", "aba", "FD", "pose", "jacobian", "com", "momentum", "dABA", "dFD",
+              "integrate", "difference")
+#: The C functions compare calls, compiled (timed) before it: the derivatives apart (their build is the long one).
+FUNCTIONS = ("mass_matrix", "gravity", "coriolis", "inverse_dynamics", "forward_dynamics", "frame_pose",
+             "frame_jacobian", "center_of_mass", "centroidal_momentum")
+DERIVATIVES = ("forward_dynamics_derivatives",)
 TOLERANCE = 1e-9
 
 
@@ -146,6 +165,19 @@ def compare(lib, fm, pm, states: int, seed: int = 0) -> dict[str, float]:
         found = {"M": rel(lib.M(q), M), "g": rel(lib.g(q), g), "nle": rel(lib.c(q, v) + lib.g(q), nle),
                  "rnea": rel(lib.inverse_dynamics(q, v, a), tau), "aba": rel(fd_lib, fd),
                  "FD": rel(M @ fd_lib, u - nle)}
+        found["com"] = rel(lib.center_of_mass(q), pin.centerOfMass(pm, data, qp))
+        found["momentum"] = rel(lib.centroidal_momentum(q, v), pin.computeCentroidalMomentum(pm, data, qp, G @ v).vector)
+        # the derivatives: Pinocchio's RNEA derivatives at fmugen's qdd (G maps tangents as velocities)
+        dtau = [G.T @ d.copy() @ G for d in pin.computeRNEADerivatives(pm, data, qp, G @ v, G @ fd_lib)[:2]]
+        if co.plain:  # (Pinocchio returns views of its data: copied before the next call)
+            ref = [d.copy() for d in pin.computeABADerivatives(pm, data, qp, v, u)]
+        else:
+            Minv = np.linalg.inv(M)
+            ref = [-Minv @ dtau[0], -Minv @ dtau[1], Minv]
+        derivs = lib.forward_dynamics_derivatives(q, v, u)
+        found["dABA"] = max(rel(x, r) for x, r in zip(derivs, ref))
+        found["dFD"] = max(rel(M @ derivs[0], -dtau[0]), rel(M @ derivs[1], -dtau[1]),
+                           rel(M @ derivs[2], np.eye(fm.nv)))
         pin.computeJointJacobians(pm, data, qp)
         pin.updateFramePlacements(pm, data)
         pose = jac = 0.0
@@ -195,8 +227,10 @@ def run_one(path: Path, states: int) -> dict:
             try:
                 with tempfile.TemporaryDirectory() as folder:
                     start = time.perf_counter()
-                    lib = fmugen.compile_library(dyn, folder)
+                    lib = fmugen.compile_library(dyn, folder, functions=FUNCTIONS)
                     row["compile_s"] = time.perf_counter() - start
+                    lib.compile(DERIVATIVES)
+                    row["derivatives_s"] = time.perf_counter() - start - row["compile_s"]
                     if pm is not None:
                         reference = locked_pinocchio(pm, path, lock) if lock else pm
                         row["errors"] = compare(lib, fm, reference, states)
@@ -225,30 +259,40 @@ def _worst(errors: dict) -> str:
     return f"{errors[key]:.1e} ({key})"
 
 
+def _name(file: str) -> str:
+    return f"{Path(file).parent.parent.name.removesuffix('_description')}/{Path(file).name}"
+
+
 def render(rows: list[dict], states: int) -> str:
     lines = []
     for r in rows:
-        name = f"{Path(r['file']).parent.parent.name}/{Path(r['file']).name}"
+        name = _name(r["file"]) + (f" ({r['states']} states)" if r.get("states", states) != states else "")
         if "errors" not in r:
-            lines.append([name, str(r.get("dof", "-")), "no: " + r.get("error", r.get("pin_error", "?"))]
-                         + ["-"] * 7)
+            reason = ("not reached: " + r["not_reached"]) if "not_reached" in r else \
+                "no: " + r.get("error", r.get("pin_error", "?"))
+            lines.append([name, str(r.get("dof", "-")), "-", "-", reason] + ["-"] * 4)
             continue
         joints = f"{r['dof']}" + (f" (+{r['mimic']} mimic)" if r["mimic"] else "")
         if r.get("locked"):
             joints += " (locked: " + ", ".join(f"{k}={v:g}" for k, v in r["locked"].items()) + ")"
-        exact = r["exact_errors"]
-        dynamics = max(exact[k] for k in ("M", "g", "nle", "rnea", "FD"))
-        lines.append([name, joints, "yes", f"{r['derive_s']:.1f}", f"{r['compile_s']:.1f}", _worst(r["errors"]),
-                      _worst(exact), f"{dynamics:.0e} / {exact['aba']:.0e} / {exact['pose']:.0e} / "
-                      f"{exact['jacobian']:.0e} / {max(exact['integrate'], exact['difference']):.0e}",
-                      str(exact["frames"]), f"{r['errors']['cond']:.0e}"])
+        e = r["exact_errors"]
+        groups = [max(e[k] for k in ("M", "g", "nle", "rnea", "FD", "dFD")), e["aba"], e["dABA"], e["pose"],
+                  e["jacobian"], e["com"], e["momentum"], max(e["integrate"], e["difference"])]
+        lines.append([name, joints, f"{r['derive_s']:.1f}", f"{r['compile_s']:.0f} + {r['derivatives_s']:.0f}",
+                      _worst(r["errors"]), _worst(e), " / ".join(f"{x:.0e}" for x in groups), str(e["frames"]),
+                      f"{r['errors']['cond']:.0e}"])
     loaded = [r for r in rows if "errors" in r]
+    missing = [_name(r["file"]) for r in rows if "not_reached" in r]
 
     def agrees(errors: dict) -> bool:
         return max(errors[k] for k in QUANTITIES) <= TOLERANCE
 
+    def conditioned(errors: dict) -> bool:  # every quantity but the two forward errors within the tolerance
+        return max(errors[k] for k in QUANTITIES if k not in ("aba", "dABA")) <= TOLERANCE
+
     agreed = [r for r in loaded if agrees(r["errors"])]
     exact = [r for r in loaded if agrees(r["exact_errors"])]
+    backward = [_name(r["file"]) for r in loaded if not agrees(r["exact_errors"]) and conditioned(r["exact_errors"])]
     head = "\n".join([
         "## Corpus, floating base: example-robot-data's free roots through fmugen vs Pinocchio's free-flyer "
         "(bench/corpus_floating.py)",
@@ -256,28 +300,41 @@ def render(rows: list[dict], states: int) -> str:
         f"{results.machine()}. The {len(rows)} `.urdf` files of example-robot-data 6.0.0 whose root link moves "
         "freely (legged robots, humanoids, aerial robots), loaded with `floating_base=True`, friction off, "
         "against `pin.buildModelFromUrdf(path, pin.JointModelFreeFlyer())`; "
-        f"{states} random states per robot (base position in [-1, 1]^3, a uniformly random unit quaternion, "
-        "the joints within their URDF limits, v in [-2, 2], accelerations in [-3, 3]); derive and compile "
-        "(gcc -O2 of the C library) in seconds, on a machine shared with other jobs.",
+        f"{states} random states per robot unless said (base position in [-1, 1]^3, a uniformly random unit "
+        "quaternion, the joints within their URDF limits, v in [-2, 2], accelerations in [-3, 3]); derive, and "
+        "build (generate + gcc -O2) of the library's functions + of its forward-dynamics derivatives, in seconds, "
+        "on a machine shared with other jobs (run one robot at a time under `nice`).",
         "",
         "- *worst error*: the largest over M (crba), g, nle (c + g), rnea, aba (forward error), FD (backward "
         "error: fmugen's qdd in M qdd + nle = u), the frames' world placements and LOCAL_WORLD_ALIGNED "
-        "Jacobians, integrate (dt = 0.1) and difference, of max|a - b| / max(1, max|b|).",
+        "Jacobians, the centre of mass (`centerOfMass`), the centroidal momentum (`computeCentroidalMomentum`, "
+        "linear then angular about the centre of mass, world axes), dABA (forward error of d qdd / dq, dv, du in "
+        "the tangent space against `computeABADerivatives`), dFD (their backward error: M times each against "
+        "`computeRNEADerivatives` at fmugen's qdd), integrate (dt = 0.1) and difference, of "
+        "max|a - b| / max(1, max|b|).",
         "- *as written*: against Pinocchio's model of the file; *same numbers*: of the file with the angles within "
         "1e-9 of k pi/2 and the axis components within 1e-12 of 0 or +-1 made exact, as fmugen's reader makes "
-        "them; the per-group column is of the same numbers.",
+        "them; the per-group column is of the same numbers: dynamics (M, g, nle, rnea, FD, dFD) / aba / dABA / "
+        "pose / Jacobian / com / momentum / integrate+difference.",
         "- Mimic joints: Pinocchio's model without mimic constraints, projected on fmugen's coordinates "
-        "(G^T M G, ...). *locked*: M was singular everywhere, so the joints the error names were locked on both "
-        "sides. *cond M*: the largest condition number of M among the states (aba's forward error is up to "
-        "that times the backward error).",
+        "(G^T M G, ...; dABA from `computeRNEADerivatives`). *locked*: M was singular everywhere, so the joints "
+        "the error names were locked on both sides. *cond M*: the largest condition number of M among the "
+        "states (the forward errors of aba and dABA are up to that times the backward errors).",
         "",
-        f"**{len(loaded)} of {len(rows)} files load and build; {len(agreed)} agree to {TOLERANCE:g} in every "
-        f"quantity as written, {len(exact)} with the same numbers.**",
+        f"**{len(loaded)} of {len(rows)} files load, build and were compared; {len(agreed)} agree to "
+        f"{TOLERANCE:g} in every quantity as written, {len(exact)} with the same numbers"
+        + (f"; {', '.join(backward)}: every quantity but the forward errors of aba and dABA (M ill-conditioned: "
+           "see cond M)" if backward else "")
+        + (f". Not reached: {', '.join(missing)}" if missing else "") + ".**",
         "", ""])
-    return head + results.table(["robot", "joints", "loads", "derive s", "compile s", "worst error (as written)",
-                                 "worst error (same numbers)",
-                                 "dynamics / aba / pose / Jacobian / integrate+difference", "frames", "cond M"],
-                                lines)
+    return head + results.table(["robot", "joints", "derive s", "build s", "worst error (as written)",
+                                 "worst error (same numbers)", "dyn / aba / dABA / pose / J / com / hg / lie",
+                                 "frames", "cond M"], lines)
+
+
+def _relative(file: str) -> str:
+    """A robot's file as FLOATING names it (its path under robots/)."""
+    return str(Path(*Path(file).parts[-3:]))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -285,12 +342,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--states", type=int, default=50)
     parser.add_argument("--jobs", type=int, default=2)
     parser.add_argument("--only", nargs="*", default=None, help="file paths under robots/ or stems to run (default: all)")
+    parser.add_argument("--timeout", type=float, default=None,
+                        help="seconds a robot may take; one slower is recorded as not reached")
+    parser.add_argument("--rows", type=Path, default=None,
+                        help="a JSON file of rows kept between runs: this run's replace theirs, the block is "
+                             "written from all of them (the files without a row: not reached)")
+    parser.add_argument("--render", action="store_true", help="run nothing: write the block from --rows")
     parser.add_argument("--one", type=Path, help=argparse.SUPPRESS)  # the worker
     parser.add_argument("--no-write", action="store_true", help="print the table only")
-    parser.add_argument("--json", type=Path, help="also write every row to this file")
+    parser.add_argument("--json", type=Path, help="also write this run's rows to this file")
     args = parser.parse_args(argv)
     if args.one is not None:
-        print(json.dumps(run_one(args.one, args.states)))
+        row = run_one(args.one, args.states)
+        print(json.dumps({**row, "states": args.states}))
         return 0
     folder = example_robot_data()
     names = [f for f in FLOATING if not args.only or f in args.only or Path(f).stem in args.only]
@@ -298,22 +362,41 @@ def main(argv: list[str] | None = None) -> int:
     def worker(name: str) -> dict:
         path = folder / name
         cmd = [sys.executable, __file__, "--one", str(path), "--states", str(args.states)]
-        done = subprocess.run(cmd, capture_output=True, text=True)
-        if done.returncode != 0 or not done.stdout.strip():
-            tail = (done.stderr.strip().splitlines() or ["no output"])[-1]
+        start = time.perf_counter()
+        # a session of its own, so that a timeout ends the worker and the compilers it started
+        child = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                 start_new_session=True)
+        try:
+            out, err = child.communicate(timeout=args.timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(child.pid, signal.SIGKILL)
+            child.communicate()
+            reason = f"over {args.timeout:.0f} s (derive, build and compare)"
+            print(f"{name}: {reason}", file=sys.stderr, flush=True)
+            return {"robot": path.stem, "file": str(path), "not_reached": reason}
+        if child.returncode != 0 or not out.strip():
+            tail = (err.strip().splitlines() or ["no output"])[-1]
             return {"robot": path.stem, "file": str(path), "error": f"crashed: {tail}"}
-        row = json.loads(done.stdout.strip().splitlines()[-1])
+        row = json.loads(out.strip().splitlines()[-1])
+        row["seconds"] = time.perf_counter() - start
         print(f"{name}: {row.get('error') or row.get('exact_errors')}", file=sys.stderr, flush=True)
         return row
 
-    with ThreadPoolExecutor(max_workers=args.jobs) as pool:
-        rows = list(pool.map(worker, names))
-    text = render(rows, args.states)
-    print(text)
-    if not args.no_write and not args.only:
-        results.write_section("corpus_floating", text)
+    rows = []
+    if not args.render:
+        with ThreadPoolExecutor(max_workers=args.jobs) as pool:
+            rows = list(pool.map(worker, names))
     if args.json is not None:
         args.json.write_text(json.dumps(rows, indent=1) + "\n")
+    if args.rows is not None:
+        kept = {_relative(r["file"]): r for r in json.loads(args.rows.read_text())} if args.rows.exists() else {}
+        kept.update({_relative(r["file"]): r for r in rows})
+        args.rows.write_text(json.dumps([kept[f] for f in FLOATING if f in kept], indent=1) + "\n")
+        rows = [kept.get(f) or {"robot": Path(f).stem, "file": f, "not_reached": "not run"} for f in FLOATING]
+    text = render(rows, args.states)
+    print(text)
+    if not args.no_write and (args.rows is not None or not args.only):
+        results.write_section("corpus_floating", text)
     return 0
 
 
