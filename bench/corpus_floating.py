@@ -23,8 +23,9 @@ axes made exact as fmugen's reader makes them ("same numbers"), which isolates t
 aba's error is the forward error (it is the backward error, "FD", times up to cond M); so is that of
 the ABA derivatives ("dABA", the worst of the three matrices), whose backward error ("dFD") is that of
 M times each derivative against Pinocchio's RNEA derivatives at fmugen's qdd (``M dqdd/dq = -dtau/dq``,
-``M dqdd/dv = -dtau/dv``, ``M dqdd/du = I``). A robot with mimic joints has no ABA derivatives of its
-own in Pinocchio: its reference is ``-M^-1 G^T dtau G`` from ``computeRNEADerivatives`` (and ``M^-1``).
+``M dqdd/dv = -dtau/dv``, ``M dqdd/du = I``); a backward error is :func:`backward`'s. A robot with
+mimic joints has no ABA derivatives of its own in Pinocchio: its reference is ``-M^-1 G^T dtau G``
+from ``computeRNEADerivatives`` (and ``M^-1``).
 
 Each robot runs in its own process (``--jobs`` at once); the table goes to stdout and to the
 ``corpus_floating`` section of bench/RESULTS.md.
@@ -80,8 +81,8 @@ FLOATING = (
     "talos_data/robots/talos_full_v2_box.urdf", "talos_data/robots/talos_reduced.urdf",
     "talos_data/robots/talos_reduced_box.urdf", "talos_data/robots/talos_reduced_corrected.urdf",
 )
-#: What the worst error is taken over (aba, dABA: forward errors; FD, dFD: backward errors, |M qdd + nle - u|
-#: and |M dqdd + dtau|).
+#: What the worst error is taken over (aba, dABA: forward errors; FD, dFD: backward errors of M qdd = u - nle
+#: and M dqdd = -dtau, see backward).
 QUANTITIES = ("M", "g", "nle", "rnea", "aba", "FD", "pose", "jacobian", "com", "momentum", "dABA", "dFD",
               "integrate", "difference")
 #: The C functions compare calls, compiled (timed) before it: the derivatives apart (their build is the long one).
@@ -92,6 +93,18 @@ TOLERANCE = 1e-9
 
 
 # -- one robot, in its own process -----------------------------------------------------------
+def backward(M, x, b) -> float:
+    """The backward error of ``x`` in ``M x = b``: ``max|M x - b| / max(1, max|b|, max(|M| |x|))``
+    (the residual against the size of the terms it is the sum of: round-off alone leaves it near
+    n eps whatever cond M, where ``max|M x - b| / max(1, max|b|)`` grows with ``|M| |x|`` when M^-1
+    is large, as ``M M^-1 = I`` does)."""
+    import numpy as np
+
+    M, x, b = (np.asarray(z, dtype=float) for z in (M, x, b))
+    scale = max(1.0, float(np.max(np.abs(b))), float(np.max(np.abs(M) @ np.abs(x))))
+    return float(np.max(np.abs(M @ x - b))) / scale
+
+
 class Coordinates:
     """fmugen's floating-base coordinates in Pinocchio's model of the same file (mimic joints mapped)."""
 
@@ -164,9 +177,10 @@ def compare(lib, fm, pm, states: int, seed: int = 0) -> dict[str, float]:
         fd_lib = lib.forward_dynamics(q, v, u)
         found = {"M": rel(lib.M(q), M), "g": rel(lib.g(q), g), "nle": rel(lib.c(q, v) + lib.g(q), nle),
                  "rnea": rel(lib.inverse_dynamics(q, v, a), tau), "aba": rel(fd_lib, fd),
-                 "FD": rel(M @ fd_lib, u - nle)}
+                 "FD": backward(M, fd_lib, u - nle)}
         found["com"] = rel(lib.center_of_mass(q), pin.centerOfMass(pm, data, qp))
-        found["momentum"] = rel(lib.centroidal_momentum(q, v), pin.computeCentroidalMomentum(pm, data, qp, G @ v).vector)
+        hg = pin.computeCentroidalMomentum(pm, data, qp, G @ v).vector
+        found["momentum"] = rel(lib.centroidal_momentum(q, v), hg)
         # the derivatives: Pinocchio's RNEA derivatives at fmugen's qdd (G maps tangents as velocities)
         dtau = [G.T @ d.copy() @ G for d in pin.computeRNEADerivatives(pm, data, qp, G @ v, G @ fd_lib)[:2]]
         if co.plain:  # (Pinocchio returns views of its data: copied before the next call)
@@ -176,8 +190,8 @@ def compare(lib, fm, pm, states: int, seed: int = 0) -> dict[str, float]:
             ref = [-Minv @ dtau[0], -Minv @ dtau[1], Minv]
         derivs = lib.forward_dynamics_derivatives(q, v, u)
         found["dABA"] = max(rel(x, r) for x, r in zip(derivs, ref))
-        found["dFD"] = max(rel(M @ derivs[0], -dtau[0]), rel(M @ derivs[1], -dtau[1]),
-                           rel(M @ derivs[2], np.eye(fm.nv)))
+        found["dFD"] = max(backward(M, derivs[0], -dtau[0]), backward(M, derivs[1], -dtau[1]),
+                           backward(M, derivs[2], np.eye(fm.nv)))
         pin.computeJointJacobians(pm, data, qp)
         pin.updateFramePlacements(pm, data)
         pose = jac = 0.0
@@ -306,11 +320,13 @@ def render(rows: list[dict], states: int) -> str:
         "on a machine shared with other jobs (run one robot at a time under `nice`).",
         "",
         "- *worst error*: the largest over M (crba), g, nle (c + g), rnea, aba (forward error), FD (backward "
-        "error: fmugen's qdd in M qdd + nle = u), the frames' world placements and LOCAL_WORLD_ALIGNED "
-        "Jacobians, the centre of mass (`centerOfMass`), the centroidal momentum (`computeCentroidalMomentum`, "
+        "error of fmugen's qdd in M qdd = u - nle: max|M qdd - b| / max(1, max|b|, max(|M| |qdd|))), the "
+        "frames' world placements and LOCAL_WORLD_ALIGNED Jacobians, the centre of mass (`centerOfMass`), the "
+        "centroidal momentum (`computeCentroidalMomentum`, "
         "linear then angular about the centre of mass, world axes), dABA (forward error of d qdd / dq, dv, du in "
-        "the tangent space against `computeABADerivatives`), dFD (their backward error: M times each against "
-        "`computeRNEADerivatives` at fmugen's qdd), integrate (dt = 0.1) and difference, of "
+        "the tangent space against `computeABADerivatives`), dFD (their backward error, as FD's, in "
+        "M dqdd/dq = -dtau/dq, M dqdd/dv = -dtau/dv, M dqdd/du = I, dtau of `computeRNEADerivatives` at fmugen's "
+        "qdd), integrate (dt = 0.1) and difference, of "
         "max|a - b| / max(1, max|b|).",
         "- *as written*: against Pinocchio's model of the file; *same numbers*: of the file with the angles within "
         "1e-9 of k pi/2 and the axis components within 1e-12 of 0 or +-1 made exact, as fmugen's reader makes "
