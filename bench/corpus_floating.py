@@ -306,6 +306,8 @@ def render(rows: list[dict], states: int) -> str:
 
     agreed = [r for r in loaded if agrees(r["errors"])]
     exact = [r for r in loaded if agrees(r["exact_errors"])]
+    worst = {k: max(((r["exact_errors"][k], _name(r["file"])) for r in loaded), default=(0.0, "-"))
+             for k in QUANTITIES}
     backward = [_name(r["file"]) for r in loaded if not agrees(r["exact_errors"]) and conditioned(r["exact_errors"])]
     head = "\n".join([
         "## Corpus, floating base: example-robot-data's free roots through fmugen vs Pinocchio's free-flyer "
@@ -342,6 +344,9 @@ def render(rows: list[dict], states: int) -> str:
         + (f"; {', '.join(backward)}: every quantity but the forward errors of aba and dABA (M ill-conditioned: "
            "see cond M)" if backward else "")
         + (f". Not reached: {', '.join(missing)}" if missing else "") + ".**",
+        "",
+        "Worst of each quantity over the robots compared (same numbers): " + "; ".join(
+            f"{k} {worst[k][0]:.0e} ({worst[k][1]})" for k in QUANTITIES) + ".",
         "", ""])
     return head + results.table(["robot", "joints", "derive s", "build s", "worst error (as written)",
                                  "worst error (same numbers)", "dyn / aba / dABA / pose / J / com / hg / lie",
