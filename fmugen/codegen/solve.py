@@ -107,23 +107,23 @@ def solve_lines(n: int, matrix: Callable[[int, int], str], rhs: Callable[[int], 
 
 
 def tree_parents(M) -> list[int]:
-    """The parent of each row of the symmetric matrix ``M`` (SymPy, zeros known) in the tree
-    its pattern is: ``parent[i]`` the last ``j < i`` with ``M[i, j]`` not zero (-1 if none),
-    when every such ``j`` lies on the path from ``i`` to the root (a kinematic tree's mass
-    matrix, coordinates numbered parents first); otherwise the chain ``parent[i] = i - 1``
-    (dense, right for every matrix)."""
+    """The parent of each row of the symmetric matrix ``M`` (SymPy, zeros known) in the
+    elimination tree of its ``L^T L`` factorization: rows are eliminated from the last one up,
+    eliminating row ``k`` couples the rows of its nonzeros below the diagonal with each other
+    (fill), and ``parent[k]`` is the last of them (-1 if none). Every nonzero of row ``k`` of L is
+    then on the path from ``k`` to the root. A kinematic tree's mass matrix (coordinates numbered
+    parents first) has no fill and the tree's own parents; a floating base's 6 x 6 block, whose
+    zeros are not a tree's, becomes a chain with each root joint below its last row; a dense
+    matrix, the chain ``parent[i] = i - 1``."""
     n = M.shape[0]
-    parent = []
-    for i in range(n):
-        below = [j for j in range(i) if M[i, j] != 0]
-        parent.append(below[-1] if below else -1)
-    for i in range(n):
-        path, j = set(), parent[i]
-        while j >= 0:
-            path.add(j)
-            j = parent[j]
-        if any(M[i, j] != 0 and j not in path for j in range(i)):
-            return [i - 1 for i in range(n)]
+    below = [{j for j in range(i) if M[i, j] != 0} for i in range(n)]
+    parent = [-1] * n
+    for k in range(n - 1, -1, -1):
+        rows = sorted(below[k])
+        if rows:
+            parent[k] = rows[-1]
+        for a, b in ((a, b) for a in rows for b in rows if b < a):
+            below[a].add(b)
     return parent
 
 
