@@ -81,12 +81,13 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("models", nargs="*", default=["panda"])
     parser.add_argument("--runs", type=int, default=3)
+    parser.add_argument("--rounds", type=int, default=ROUNDS, help="rounds per run (fewer for a quick look)")
     args = parser.parse_args(argv)
     sections = [
         f"Machine: {results.machine()}. Pinocchio {runtime.pin_version()}. The programs of bench/runtime "
         "(one per optimisation level of fmugen's generated C; Pinocchio's library is the prebuilt "
         "libpinocchio_default either way, compiled by its packagers) on the task group `derivatives` "
-        f"(bench/runtime/derivatives.hpp): every (function, implementation) timed in each of {ROUNDS} rounds in a "
+        f"(bench/runtime/derivatives.hpp): every (function, implementation) timed in each of {args.rounds} rounds in a "
         f"shuffled order, one pass over {STATES} random states per round (short passes, so that few are "
         f"preempted on a shared machine; load average {load()} when it started); {args.runs} runs of each program, "
         "alternating; µs = median over runs of the median over rounds; ratio = fmugen / Pinocchio measured in "
@@ -109,7 +110,7 @@ def main(argv: list[str] | None = None) -> int:
         "columns."]
     for name in args.models:
         exes, model_file, ops = runtime.build(name, runtime.CACHE / "runtime" / name)
-        runs = runtime.run(exes, model_file, args.runs, group="derivatives", states=STATES, rounds=ROUNDS)
+        runs = runtime.run(exes, model_file, args.runs, group="derivatives", states=STATES, rounds=args.rounds)
         for opt in runtime.OPTIMISATIONS:
             sections.append(f"### {name} ({models.source(models.load(name))}), {runtime.FLAGS[opt]}\n\n"
                             + table(runs[opt], ops))

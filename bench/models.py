@@ -1,7 +1,8 @@
 """The benchmark models: bundled TOML models, URDF robots, and spatial N-link chains.
 
 Input: a model name (``double_pendulum``, ``puma560``, ``ur5``, ``panda``, ``chain<N>``, ``g1``,
-``g1_floating``, ``anymal_b``).
+``g1_floating``, ``anymal_b``; a URDF robot's name with ``:floating``, ``panda:floating``, reads it
+with its floating base).
 Output: a :class:`fmugen.Model`. UR5 and Panda come from ``tests/data/*.urdf`` through the URDF
 reader (Panda with the fingers locked at 0); ``ur5_standin`` and ``panda_standin`` (also used
 when a checkout has no URDF reader) are built here with the same joint placements (URDF
@@ -87,7 +88,17 @@ def _serial(name: str, rows: list, full_inertia: bool) -> Model:
 
 
 def load(name: str) -> Model:
-    """A benchmark model by name."""
+    """A benchmark model by name; ``<robot>:floating`` (``panda:floating``, ``g1:floating``) reads
+    a URDF robot with its floating base (``g1:floating`` is ``g1_floating``)."""
+    if name.endswith(":floating"):
+        robot = name[: -len(":floating")]
+        urdf = {"ur5": ROOT / "tests" / "data" / "ur5_robot.urdf", "panda": ROOT / "tests" / "data" / "panda.urdf",
+                "anymal_b": ROOT / "tests" / "data" / "anymal_b.urdf",
+                "g1": example_robot_data() / "g1_description" / "urdf" / "g1_29dof_with_hand_rev_1_0.urdf"}.get(robot)
+        if urdf is None:
+            raise SystemExit(f"{name}: only ur5, panda, anymal_b and g1 are read with a floating base")
+        lock = {"panda_finger_joint1": 0.0, "panda_finger_joint2": 0.0} if robot == "panda" else {}
+        return fmugen.load_model(urdf, floating_base=True, **({"lock": lock} if lock else {}))
     if name.startswith("chain"):
         from chain import chain_model
 

@@ -106,9 +106,7 @@ def variant(label: str, dyn) -> Variant:
     from fmugen.derive.regressor import BODY_KEYS, regressor
 
     symbols = [prm.symbol for prm in dyn.parameters]
-    if dyn.floating_base:  # no regressor yet: bench.cpp's derivatives group is not run on it
-        return Variant(label, dyn.name, len(symbols), dyn.model.nv + len(dyn.inputs), 0, 0, (), (), ())
-    reg = regressor(dyn)
+    reg = regressor(dyn)  # a floating base's body first, as Pinocchio's free-flyer (joint 1)
     columns = []
     for b in range(len(reg.links)):
         for key in PIN_KEYS:
@@ -120,7 +118,7 @@ def variant(label: str, dyn) -> Variant:
     for d in dyn.model.drives:
         for e in (d.viscous, d.motor_viscous, d.coulomb):
             friction |= sp_free(e)
-    return Variant(label, dyn.name, len(symbols), dyn.dof + len(dyn.inputs), reg.Y.shape[1],
+    return Variant(label, dyn.name, len(symbols), dyn.nv + len(dyn.inputs), reg.Y.shape[1],
                    len(base_of(dyn).independent), tuple(columns), tuple(base_of(dyn).independent),
                    tuple(i for i, s in enumerate(symbols) if s in friction))
 
@@ -191,7 +189,8 @@ def bench_object(build: Path) -> Path:
              "-DBOOST_MPL_CFG_NO_PREPROCESSED_HEADERS", "-DBOOST_FUSION_INVOKE_MAX_ARITY=12", f"-I{prefix / 'include'}", f"-I{prefix / 'include' / 'eigen3'}",
              f"-I{HERE}"]
     text = "".join((HERE / f).read_text() for f in ("bench.cpp", "derivatives.hpp", "variants.h", "model_text.hpp"))
-    key = hashlib.sha256((text + " ".join(flags)).encode())
+    # the key: the sources and the flags, not the folder they are read from (worktrees share the cache)
+    key = hashlib.sha256((text + " ".join(flags[:-1])).encode())
     obj = CACHE / f"bench-{key.hexdigest()[:12]}.o"
     if not obj.exists():
         CACHE.mkdir(parents=True, exist_ok=True)
