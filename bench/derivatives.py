@@ -1,15 +1,20 @@
 """Runtime of the derivative and regressor functions against Pinocchio's C++ library.
 
-Usage: ``python bench/derivatives.py [model ...] [--runs 3]`` (default: panda). Builds the same
+Usage: ``python bench/derivatives.py [model ...] [--runs 3] [--rounds 501]`` (default: panda; a
+floating base: ``anymal_b``, ``g1_floating`` or ``<robot>:floating``, bench/models.py). Builds the same
 programs as bench/runtime/run.py (its ``build``: fmugen's C with symbolic and with fixed
 parameters, gcc -O2 and gcc -O3 -march=native; Pinocchio's prebuilt libpinocchio_default either
 way) and runs them on bench.cpp's ``derivatives`` task group (bench/runtime/derivatives.hpp):
 every (function, implementation) timed in each of 501 rounds in a shuffled order, one pass over
 100 random states per round, after checking on those states that fmugen's results agree with
-Pinocchio's. Writes the ``derivatives`` section of bench/RESULTS.md.
+Pinocchio's. A floating base is Pinocchio's ``JointModelFreeFlyer`` (model.txt's first line), its
+states a random unit quaternion and random v; fmugen's derivatives in q are in the tangent space
+(NV columns, the C library's default), as Pinocchio's, so the same check applies entry by entry.
+Writes the ``derivatives`` section of bench/RESULTS.md.
 
 Targets: issue 10, forward and inverse dynamics derivatives ≤ 0.5 x computeABADerivatives and
-computeRNEADerivatives; issue 12, the regressor ≤ 0.3 x computeJointTorqueRegressor.
+computeRNEADerivatives; issue 12, the regressor ≤ 0.3 x computeJointTorqueRegressor; issue 26, the
+derivatives' ≤ 0.5 on anymal_b and the G1 as floating bases too.
 """
 from __future__ import annotations
 
@@ -107,7 +112,16 @@ def main(argv: list[str] | None = None) -> int:
         "parameters and with the friction parameters zeroed) are added to Pinocchio's dtau/dx and taken out of "
         "fmugen's dqdd/dx (+ M⁻¹ F_x, Pinocchio at τ − f); the symbolic build with zeroed friction is also "
         "compared directly; Y against Pinocchio's regressor on the body columns; Yb against Y's independent "
-        "columns."]
+        "columns.",
+        "A floating base (anymal_b: tests/data/anymal_b.urdf; g1_floating: example-robot-data's "
+        "g1_29dof_with_hand_rev_1_0.urdf, 43 joints; both read with `floating_base=True`): Pinocchio's model starts "
+        "with a `JointModelFreeFlyer` carrying the base's body; each state's q has NQ entries with its quaternion "
+        "(x y z w) drawn uniformly on the unit sphere, v, a and τ random as for the joints; fmugen's derivatives "
+        "in q are in the tangent space (NV columns: the base's displacement in its own frame, then the joints; "
+        "the C library's default), as Pinocchio's d/dq of integrate(q, dq), so every matrix is compared entry by "
+        "entry as above; the regressors' bodies begin with the base's (Pinocchio's joint 1). Above 12 "
+        "coordinates fmugen's FD derivatives factor M and solve by the loops of fmugen_linalg.h on M's tree "
+        "pattern (`CConfig.unrolled_max`)."]
     for name in args.models:
         exes, model_file, ops = runtime.build(name, runtime.CACHE / "runtime" / name)
         runs = runtime.run(exes, model_file, args.runs, group="derivatives", states=STATES, rounds=args.rounds)
