@@ -131,8 +131,9 @@ def main(argv: list[str] | None = None) -> int:
             print(sections[-1], flush=True)
         sections.append(f"Operations (adds + muls after sharing), {name}:\n\n" + operations(name, ops))
         print(sections[-1], flush=True)
-    results.write_section("derivatives", "## Runtime: derivatives and regressors vs Pinocchio's library "
-                          "(bench/derivatives.py)\n\n" + "\n\n".join(sections))
+        # after each model (a long run that stops keeps the models it finished)
+        results.write_section("derivatives", "## Runtime: derivatives and regressors vs Pinocchio's library "
+                              "(bench/derivatives.py)\n\n" + "\n\n".join(sections))
     return 0
 
 
