@@ -160,12 +160,15 @@ class _Tree:
         """``S`` per joint pair along each path to the root (see the module docstring; the
         ``F`` carried up are :meth:`mass_matrix`'s, found again on the tape). ``at_base``, if
         given, receives per joint ``(i, F, P, Q)`` carried into the base's frame (a floating
-        base's rows and columns of S, :mod:`fmugen.derive.free_flyer`)."""
-        t, Sx = self.t, {}
+        base's rows and columns of S, :mod:`fmugen.derive.free_flyer`). The carried vectors are
+        kept as ``carried[i, k]`` (``k = -1``: in the base's frame) for the derivatives that pair
+        them again (:mod:`fmugen.derive.rnea_derivatives`, :func:`~fmugen.derive.tree_results.kinetic_second_derivatives`)."""
+        t, Sx, self.carried = self.t, {}, {}
         for i in self.down:
             F, Fdot, P, Q = self.coriolis_vectors(i)
             k = i
             while True:
+                self.carried[i, k] = F, P, Q
                 sk = self.maps[k].axis
                 if k == i:  # s.K = F.Sdot and s.D = s.Fdot - F.Sdot, so S_jj = 1/2 s.Fdot = 1/2 dM_jj/dt
                     Sx[i, i] = t(sdot(sk, Fdot) / 2)
@@ -175,7 +178,8 @@ class _Tree:
                 parent = self.joints[k].parent
                 if parent < 0:
                     if at_base is not None:
-                        at_base.append((i, *(self.maps[k].force_up(x) for x in (F, P, Q))))
+                        self.carried[i, -1] = tuple(self.maps[k].force_up(x) for x in (F, P, Q))
+                        at_base.append((i, *self.carried[i, -1]))
                     break
                 F, P, Q = (self.maps[k].force_up(x) for x in (F, P, Q))
                 k = parent

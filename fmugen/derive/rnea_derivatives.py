@@ -63,7 +63,8 @@ def _sum(t, *vectors: Spatial) -> Spatial:
 
 def position_derivatives(tree, at_root: bool = False) -> PositionDerivatives:
     """Record ``d tau / d x`` of ``tree``'s inverse dynamics (see the module docstring); the
-    Newton-Euler recursion with qdd and gravity must have been recorded (``tree.inverse_dynamics``)."""
+    Coriolis recursion (``tree.carried``) and Newton-Euler with qdd and gravity
+    (``tree.inverse_dynamics``) must have been recorded."""
     t, maps, joints = tree.t, tree.maps, tree.joints
     acc, forces = tree.inverse_dynamics
     assert isinstance(acc, Accelerations)
@@ -80,18 +81,18 @@ def position_derivatives(tree, at_root: bool = False) -> PositionDerivatives:
         G[i] = _sum(t, cross_force(s, forces[i]), tree.Ic[i].times(t, a_s), tree.Ic_rate[i].times(t, sd),
                     cross_force(v, Ic_sd), cross_force(sd, tree.hc[i]))
     pairs, root = {}, []
-    for i in tree.down:
-        F, _, P, _ = tree.coriolis_vectors(i)
+    for i in tree.down:  # (F and P carried up as the Coriolis recursion did: tree.carried)
         Gi, k = G[i], i
         pairs[i, i] = t(sdot(maps[i].axis, Gi))
         while True:
             parent = joints[k].parent
             if parent < 0:
                 if at_root:
-                    root.append((i, *(maps[k].force_up(x) for x in (F, P, Gi))))
+                    F, P, _ = tree.carried[i, -1]
+                    root.append((i, F, P, maps[k].force_up(Gi)))
                 break
-            F, P, Gi = (maps[k].force_up(x) for x in (F, P, Gi))
-            k = parent
+            Gi, k = maps[k].force_up(Gi), parent
+            F, P, _ = tree.carried[i, k]
             pairs[i, k] = t(sdot(dA[k], F) + sdot(tree.sdot[k], P))
             pairs[k, i] = t(sdot(maps[k].axis, Gi))
     return PositionDerivatives(pairs, root)

@@ -30,8 +30,8 @@ def kinetic_gradient(tree) -> tuple[list, list]:
 
 def kinetic_second_derivatives(tree) -> tuple[dict, dict]:
     """``Y = d(M xd)/dx`` and the Hessian ``H = d^2 T / dx^2`` per joint pair along each path
-    to the root, from the Coriolis recursion's vectors (``tree.coriolis_matrix`` recorded first; carried up
-    again here: the same entries). For ``k`` = ``j`` or an ancestor of ``j``:
+    to the root, from the Coriolis recursion's vectors (``tree.coriolis_matrix`` recorded first,
+    its carried vectors ``tree.carried``). For ``k`` = ``j`` or an ancestor of ``j``:
 
     * ``Y_jk = F_j . Sdot_k`` and ``Y_kj = S_kj - S_jk + Y_jk`` (``2 S = Mdot + Y - Y^T``,
       ``Mdot_jk = F_j . Sdot_k + s_k . D_j``);
@@ -43,9 +43,9 @@ def kinetic_second_derivatives(tree) -> tuple[dict, dict]:
     """
     t, Sx, Y, H = tree.t, tree.Sx, {}, {}
     for i in tree.down:
-        F, _, P, Q = tree.coriolis_vectors(i)
         k = i
         while True:
+            F, P, Q = tree.carried[i, k]
             sd = tree.sdot[k]
             Y[i, k] = t(sdot(sd, F))
             H[i, k] = H[k, i] = t((sdot(sd, Q) - sdot(sd, P)) / 2)
@@ -54,7 +54,6 @@ def kinetic_second_derivatives(tree) -> tuple[dict, dict]:
             parent = tree.joints[k].parent
             if parent < 0:
                 break
-            F, P, Q = (tree.maps[k].force_up(x) for x in (F, P, Q))
             k = parent
     return Y, H
 

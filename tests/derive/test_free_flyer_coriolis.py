@@ -62,6 +62,7 @@ def check(worst: dict[str, float]) -> None:
     assert worst["C"] <= TOL and worst["S v"] <= TOL and worst["Mdot"] <= MDOT_TOL, worst
 
 
+@pytest.mark.slow  # (about 2 to 3 s: the quick subset stays under 2 min)
 def test_small_tree_agrees_with_pinocchio():
     """tests/data/hopper.urdf: a revolute, a prismatic joint below it and a revolute branch."""
     check(worst_disagreement(DATA / "hopper.urdf", 8))

@@ -79,6 +79,7 @@ def test_an_inconsistent_config_is_refused_at_instantiation(what, edit, vr, fmu,
     assert any(f"inconsistent with the slot layout at value reference {vr()}" in m for m in messages), messages
 
 
+@pytest.mark.slow  # (about 2 to 3 s: the quick subset stays under 2 min)
 def test_the_generated_config_is_accepted(fmu, tmp_path):
     created, messages = _instantiate(fmu, tmp_path, lambda h: h + "/* unchanged */\n")
     assert created, messages

@@ -200,6 +200,7 @@ def _inertial(mass, xyz, rpy, I) -> str:
             f'<mass value="{float(mass)!r}"/><inertia {attrs}/></inertial>')
 
 
+@pytest.mark.slow  # (about 2 to 3 s: the quick subset stays under 2 min)
 def test_fixed_joints_merge_like_a_link_merged_by_hand(tmp_path):
     """b1 -split1- mid (massless) -split2- b2 versus one link b1 holding both bodies."""
     IA = np.array([[0.02, 0.001, -0.002], [0.001, 0.03, 0.0005], [-0.002, 0.0005, 0.025]])
